@@ -1,0 +1,25 @@
+"""Shared helpers: small, deterministic env factories."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+import torch
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+torch.set_num_threads(1)
+
+from uav_torchrl.envs import UAVSearchTrackEnv  # noqa: E402
+
+
+def empty_env(num_envs: int = 1, seed: int = 0, **kw) -> UAVSearchTrackEnv:
+    """A world with no obstacles or occlusions and noise-free sensing."""
+    base = dict(num_obstacles=0, num_occlusions=0, sigma_g=0.0, sigma_o=0.0)
+    base.update(kw)
+    return UAVSearchTrackEnv(num_envs=num_envs, seed=seed, **base)
+
+
+@pytest.fixture
+def make_empty_env():
+    return empty_env

@@ -1,0 +1,63 @@
+"""Gymnasium registration: gymnasium.make, the env checker, and TorchRL's GymEnv."""
+
+from __future__ import annotations
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import uav_torchrl  # noqa: F401  (registers UAVSearchTrack-v0)
+
+
+def test_make_and_check_env():
+    env = gym.make("UAVSearchTrack-v0", render_mode="rgb_array")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the checker reports problems as warnings: make them fail
+        check_env(env.unwrapped, skip_render_check=False)
+    obs, info = env.reset(seed=3)
+    assert obs["observation"].shape == (6,) and obs["uav_history"].shape == (100, 2)
+    assert env.observation_space.contains(obs)
+    obs, r, term, trunc, info = env.step(np.array([0.2], np.float32))
+    assert isinstance(r, float) and set(info["reward_terms"]) == {"search", "tracking", "loss", "collision"}
+    assert env.render().shape == (500, 500, 3)
+
+
+def test_config_keys_pass_through_and_are_validated():
+    env = gym.make("UAVSearchTrack-v0", size=60, num_obstacles=1, max_steps=5)
+    env.reset(seed=0)
+    steps = 0
+    while True:
+        steps += 1
+        *_, term, trunc, _ = env.step(np.zeros(1, np.float32))
+        if term or trunc:
+            break
+    assert steps <= 5
+    with pytest.raises(ValueError, match="env.alpha=2"):
+        gym.make("UAVSearchTrack-v0", alpha=2)
+
+
+def test_same_seed_same_episode():
+    def run(seed):
+        env = gym.make("UAVSearchTrack-v0")
+        obs, _ = env.reset(seed=seed)
+        out = [obs["observation"]]
+        for _ in range(20):
+            obs, *_ = env.step(np.array([0.3], np.float32))
+            out.append(obs["observation"])
+        return np.stack(out)
+
+    assert np.array_equal(run(5), run(5))
+    assert not np.array_equal(run(5), run(6))
+
+
+def test_torchrl_gymenv_wraps_it():
+    from torchrl.envs import GymEnv
+    from torchrl.envs.utils import check_env_specs
+
+    env = GymEnv("UAVSearchTrack-v0")
+    check_env_specs(env)
+    td = env.rollout(10)
+    assert td["next", "observation"].shape == (10, 6)

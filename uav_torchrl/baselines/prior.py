@@ -1,0 +1,45 @@
+"""The paper's prior policy omega = phi_g - k_p * phi_o (Sec 4.1), as a TensorDict policy and a formula."""
+
+from __future__ import annotations
+
+import sympy
+import torch
+from tensordict.nn import TensorDictModule
+from torch import nn
+
+#: Names of the observation entries a symbolic prior may use (the env's ``observation`` columns).
+OBSERVATION_SYMBOLS = ("rho_g", "phi_g", "rho_o", "phi_o", "target_visible", "obstacle_visible")
+
+
+def prior_expression(k_p: float = 10.0) -> sympy.Expr:
+    """omega = phi_g - k_p * phi_o over the named observation entries (consumed by the KAN compiler)."""
+    phi_g, phi_o = sympy.symbols("phi_g phi_o")
+    return phi_g - sympy.Float(k_p) * phi_o
+
+
+class _PriorHeadingRate(nn.Module):
+    def __init__(self, k_p: float, omega_max: float, action_dim: int) -> None:
+        super().__init__()
+        self.k_p, self.omega_max, self.action_dim = float(k_p), float(omega_max), int(action_dim)
+
+    def forward(self, target_obs: torch.Tensor, obstacle_obs: torch.Tensor) -> torch.Tensor:
+        omega = (target_obs[..., 1:2] - self.k_p * obstacle_obs[..., 1:2]).clamp(-self.omega_max, self.omega_max)
+        if self.action_dim == 1:
+            return omega
+        zeros = omega.new_zeros((*omega.shape[:-1], self.action_dim - 1))
+        return torch.cat((omega, zeros), dim=-1)
+
+
+class PriorPolicy(TensorDictModule):
+    """Heading rate towards the target bearing, pushed away from the nearest obstacle's bearing.
+
+    When the target is not visible its bearing is the env's sentinel 0, so the UAV flies straight
+    (modulo obstacle avoidance); when no obstacle is within R, phi_o = 0 and only the target term acts.
+    The result is clipped to [-omega_max, omega_max] and written to ``action``; with an acceleration
+    action (``action_dim=2``) the acceleration is 0.
+    """
+
+    def __init__(self, k_p: float = 10.0, omega_max: float = 1.0, action_dim: int = 1) -> None:
+        super().__init__(
+            _PriorHeadingRate(k_p, omega_max, action_dim), in_keys=["target_obs", "obstacle_obs"], out_keys=["action"]
+        )

@@ -1,0 +1,177 @@
+"""Environment configuration: one dataclass whose fields are the keys of ``conf/env/default.yaml``.
+
+Defaults are Table 1 of Feng et al. (2025) where the paper gives a value; the rest are our documented
+choices (see the comments in ``conf/env/default.yaml``, which a test keeps identical to these defaults).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+
+def _default_target_controls() -> list[list[float]]:
+    # (acceleration, heading rate) pairs of the target's Markov chain (Sec 2.2, set L).
+    return [[0.0, 0.0], [0.0, 0.15], [0.0, -0.15], [0.0, 0.4], [0.0, -0.4]]
+
+
+@dataclass
+class EnvConfig:
+    """Every parameter of :class:`~uav_torchrl.envs.UAVSearchTrackEnv` (paper Sec 2, 3.2, 3.4, Table 1)."""
+
+    # --- Table 1 -------------------------------------------------------------------------------
+    size: int = 125  # M: the world is an M x M grid of cells
+    uav_speed: float = 3.0  # v: UAV speed (cells per unit time)
+    omega_max: float = 1.0  # UAV heading-rate action bound: omega in [-omega_max, omega_max]
+    fov_radius: float = 12.0  # R: sensing range (cells)
+    alpha: float = 0.015  # decay coefficient of the information correlation density (Sec 3.2)
+    max_steps: int = 500  # T: episode length (truncation)
+    k1: float = 200.0  # search reward coefficient
+    k2: float = 5.0  # tracking reward coefficient
+    k3: float = 25.0  # target-loss penalty coefficient
+    k4: float = 200.0  # collision penalty coefficient
+    history_length: int = 100  # UAV positions kept for the state extractor (Sec 4.1)
+    # --- left open by the paper: our choices -----------------------------------------------
+    dt: float = 1.0  # integration step of both unicycle models
+    action_accel: bool = False  # if True the action is (omega, a): heading rate and acceleration
+    accel_max: float = 0.5  # |a| bound when action_accel is True
+    speed_range: list[float] = field(default_factory=lambda: [1.0, 5.0])  # UAV speed clamp with accel
+    num_obstacles: int = 4  # |Z| polygons per world
+    obstacle_radius: list[float] = field(default_factory=lambda: [5.0, 12.0])  # vertex radius range
+    num_occlusions: int = 3  # |B| line-of-sight occlusion polygons per world
+    occlusion_radius: list[float] = field(default_factory=lambda: [6.0, 12.0])
+    polygon_vertices: int = 7  # vertices of every random star-shaped polygon
+    obstacle_gap: float = 6.0  # free corridor kept between obstacles' bounding circles (cells)
+    placement_tries: int = 200  # candidate centres drawn per obstacle before giving up
+    start_clearance: float = 6.0  # the UAV starts at least this far from obstacles and the border
+    sigma_g: float = 0.05  # std of the noise on the observed target (rho_g, phi_g)
+    sigma_o: float = 0.05  # std of the noise on the observed nearest obstacle (rho_o, phi_o)
+    target_speed: float = 0.5  # initial target speed v_g (cells per unit time)
+    target_controls: list[list[float]] = field(default_factory=_default_target_controls)
+    target_p_l: float = 0.9  # self-transition probability p_l of the control Markov chain
+    target_lookahead: float = 4.0  # velocity-obstacle horizon: free distance the target keeps ahead
+
+    @classmethod
+    def from_any(cls, config: EnvConfig | Mapping[str, Any] | None = None, **overrides: Any) -> EnvConfig:
+        """Build a validated config from a dataclass, a mapping or OmegaConf node, plus overrides."""
+        if config is None:
+            values: dict[str, Any] = {}
+        elif isinstance(config, EnvConfig):
+            values = dataclasses.asdict(config)
+        elif isinstance(config, Mapping) or hasattr(config, "items"):
+            try:  # OmegaConf nodes: resolve to plain containers
+                from omegaconf import DictConfig, OmegaConf
+
+                if isinstance(config, DictConfig):
+                    config = OmegaConf.to_container(config, resolve=True)
+            except ImportError:  # pragma: no cover - omegaconf is a dependency
+                pass
+            values = dict(config.items())
+        else:
+            raise ValueError(f"config={config!r}: expected an EnvConfig, a mapping or None")
+        values.update(overrides)
+        known = {f.name for f in dataclasses.fields(cls)}
+        for key in values:
+            if key not in known:
+                raise ValueError(f"env.{key}={values[key]!r}: unknown environment key")
+        cfg = cls(**values)
+        cfg.validate()
+        return cfg
+
+    def validate(self) -> None:
+        """Raise one ``ValueError`` naming the first offending key and its value."""
+
+        def bad(key: str, why: str) -> None:
+            raise ValueError(f"env.{key}={getattr(self, key)!r}: {why}")
+
+        def number(key: str, *, integer: bool = False) -> float:
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or (integer and not isinstance(v, int)):
+                bad(key, "must be an integer" if integer else "must be a number")
+            if not math.isfinite(v):
+                bad(key, "must be finite")
+            return v
+
+        def pair(key: str) -> tuple[float, float]:
+            v = getattr(self, key)
+            if not isinstance(v, (list, tuple)) or len(v) != 2:
+                bad(key, "must be a [min, max] pair")
+            lo, hi = v
+            if not all(isinstance(x, (int, float)) and math.isfinite(x) for x in v) or lo <= 0 or hi < lo:
+                bad(key, "must satisfy 0 < min <= max")
+            return float(lo), float(hi)
+
+        if number("size", integer=True) <= 0:
+            bad("size", "must be positive")
+        if number("fov_radius") <= 0:
+            bad("fov_radius", "must be positive")
+        if self.size < 2 * self.fov_radius:
+            bad("size", f"must be at least 2 * fov_radius = {2 * self.fov_radius}")
+        if number("uav_speed") <= 0:
+            bad("uav_speed", "must be positive")
+        if number("omega_max") <= 0:
+            bad("omega_max", "must be positive")
+        if not 0.0 <= number("alpha") <= 1.0:
+            bad("alpha", "must lie in [0, 1]")
+        if number("max_steps", integer=True) <= 0:
+            bad("max_steps", "must be positive")
+        for key in ("k1", "k2", "k3", "k4"):
+            if number(key) < 0:
+                bad(key, "must be non-negative (penalties are applied with a minus sign)")
+        if number("history_length", integer=True) < 1:
+            bad("history_length", "must be at least 1")
+        if number("dt") <= 0:
+            bad("dt", "must be positive")
+        if not isinstance(self.action_accel, bool):
+            bad("action_accel", "must be true or false")
+        if number("accel_max") < 0:
+            bad("accel_max", "must be non-negative")
+        lo, hi = pair("speed_range")
+        if self.action_accel and not lo <= self.uav_speed <= hi:
+            bad("uav_speed", f"must lie in speed_range {self.speed_range}")
+        if number("num_obstacles", integer=True) < 0:
+            bad("num_obstacles", "must be non-negative")
+        if number("num_occlusions", integer=True) < 0:
+            bad("num_occlusions", "must be non-negative")
+        for key in ("obstacle_radius", "occlusion_radius"):
+            _, r_max = pair(key)
+            if 2 * r_max >= self.size:
+                bad(key, f"polygons of radius {r_max} do not fit in a {self.size} map")
+        if number("polygon_vertices", integer=True) < 3:
+            bad("polygon_vertices", "must be at least 3")
+        if number("obstacle_gap") < 0:
+            bad("obstacle_gap", "must be non-negative")
+        if number("placement_tries", integer=True) < 1:
+            bad("placement_tries", "must be at least 1")
+        if number("start_clearance") < 0:
+            bad("start_clearance", "must be non-negative")
+        for key in ("sigma_g", "sigma_o"):
+            if number(key) < 0:
+                bad(key, "noise standard deviation must be non-negative")
+        if number("target_speed") < 0:
+            bad("target_speed", "must be non-negative")
+        ctrl = self.target_controls
+        if (
+            not isinstance(ctrl, (list, tuple))
+            or len(ctrl) == 0
+            or not all(
+                isinstance(u, (list, tuple))
+                and len(u) == 2
+                and all(isinstance(x, (int, float)) and math.isfinite(x) for x in u)
+                for u in ctrl
+            )
+        ):
+            bad("target_controls", "must be a non-empty list of [acceleration, heading_rate] pairs")
+        if not 0.0 <= number("target_p_l") <= 1.0:
+            bad("target_p_l", "must lie in [0, 1]")
+        if number("target_lookahead") <= 0:
+            bad("target_lookahead", "must be positive")
+
+    @property
+    def pad(self) -> int:
+        """Border (cells) added around the grid so every FOV window is an in-bounds slice."""
+        v_max = max(self.uav_speed, self.speed_range[1]) if self.action_accel else self.uav_speed
+        return int(math.ceil(self.fov_radius)) + int(math.ceil(v_max * self.dt)) + 2

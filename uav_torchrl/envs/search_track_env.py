@@ -1,0 +1,553 @@
+"""Batched UAV target search-and-tracking environment (Feng et al. 2025, Sec 2 and 3.2-3.4).
+
+All ``num_envs`` worlds live in stacked tensors and step in one tensor operation. Grids are stored
+padded by ``config.pad`` cells (out-of-map cells count as obstacles), so every FOV window is read and
+written through flat indices with no bounds checks, and a step costs O(num_envs * R^2), not O(M^2).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from .config import EnvConfig
+from .entropy import InformationDensityMap
+from .geometry import place_separated_centres, random_star_polygons, rasterise_polygons
+
+REWARD_TERMS = ("search", "tracking", "loss", "collision")
+_START_CANDIDATES = 64  # candidate start positions drawn per world and round
+_PLACEMENT_ROUNDS = 20  # whole-layout redraws before a world is declared impossible
+
+
+def wrap_angle(a: torch.Tensor) -> torch.Tensor:
+    """Wrap angles to [-pi, pi)."""
+    return torch.remainder(a + math.pi, 2 * math.pi) - math.pi
+
+
+def _vo_offsets(count: int = 24) -> torch.Tensor:
+    """Heading changes tried by the target's obstacle avoidance, smallest first: 0, +d, -d, 2d, ..."""
+    d = 2 * math.pi / count
+    offs = [0.0]
+    for k in range(1, count // 2):
+        offs += [k * d, -k * d]
+    offs.append(math.pi)
+    return torch.tensor(offs)
+
+
+class UAVSearchTrackEnv(EnvBase):
+    """``num_envs`` independent worlds of the paper's search-and-track task as one TorchRL env.
+
+    Observation pieces (all [num_envs, ...]):
+      * ``target_obs`` (rho_g, phi_g): noisy range and bearing (relative to the UAV heading) of the
+        target, when ``target_visible``; otherwise the sentinel (R, 0).
+      * ``obstacle_obs`` (rho_o, phi_o): noisy range and bearing of the nearest obstacle cell within R
+        (cells outside the map count as obstacles: leaving the map is a collision), when
+        ``obstacle_visible``; otherwise the sentinel (R, 0).
+      * ``observation``: [rho_g, phi_g, rho_o, phi_o, target_visible, obstacle_visible] (float32).
+      * ``uav_history`` [H, 2]: the last H UAV positions, oldest first; before the episode start the
+        start position is repeated.
+      * ground truth for evaluation: ``uav_position``, ``uav_heading``, ``uav_speed``,
+        ``target_position``, ``entropy`` (H_t), ``coverage``, ``step_count`` and
+        ``reward_terms`` (search, tracking, loss, collision).
+    """
+
+    batch_locked = True
+
+    def __init__(
+        self,
+        config: EnvConfig | Mapping[str, Any] | None = None,
+        num_envs: int = 1,
+        device: str | torch.device = "cpu",
+        seed: int | None = None,
+        **overrides: Any,
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
+            raise ValueError(f"num_envs={num_envs!r}: must be a positive integer")
+        self.config = cfg = EnvConfig.from_any(config, **overrides)
+        super().__init__(device=device, batch_size=torch.Size([num_envs]))
+        self.num_envs = n = num_envs
+        dev = self.device
+        self._generator = torch.Generator(device=dev)
+        if seed is None:
+            seed = int(torch.empty((), dtype=torch.int64).random_().item())
+        self._generator.manual_seed(int(seed) % (2**63))
+
+        m, p = cfg.size, cfg.pad
+        self._m, self._p, self._side = m, p, m + 2 * p
+        self._r2 = float(cfg.fov_radius) ** 2
+        rc = int(math.ceil(cfg.fov_radius))
+        offs = torch.arange(-rc, rc + 2, device=dev)  # floor(x) - R .. floor(x) + R + 1 covers the disc
+        ox, oy = torch.meshgrid(offs, offs, indexing="ij")
+        self._win_dx, self._win_dy = ox.reshape(1, -1), oy.reshape(1, -1)
+        self._world_base = (torch.arange(n, device=dev) * self._side * self._side)[:, None]
+        self._vo = _vo_offsets().to(dev)
+        n_look = max(1, int(math.ceil(cfg.target_lookahead)))
+        self._look = torch.linspace(cfg.target_lookahead / n_look, cfg.target_lookahead, n_look, device=dev)
+        self._controls = torch.tensor(cfg.target_controls, dtype=torch.float32, device=dev)
+        v_max = cfg.speed_range[1] if cfg.action_accel else cfg.uav_speed
+        self._uav_sub = self._fractions(v_max * cfg.dt)
+        self._tgt_sub = self._fractions(max(2 * cfg.target_speed, 1e-6) * cfg.dt)
+
+        side = self._side
+        self._obstacle = torch.ones((n, side, side), dtype=torch.bool, device=dev)
+        self._occlusion = torch.zeros((n, side, side), dtype=torch.bool, device=dev)
+        self._covered = torch.ones((n, side, side), dtype=torch.bool, device=dev)
+        self._explorable = torch.ones(n, device=dev)
+        self._covered_count = torch.zeros(n, device=dev)
+        self._info = InformationDensityMap(n, m, p, cfg.alpha, dev)
+        t1 = cfg.max_steps + 1
+        self._uav_track = torch.zeros((n, t1, 2), device=dev)
+        self._target_track = torch.zeros((n, t1, 2), device=dev)
+        z2, z1 = torch.zeros((n, 2), device=dev), torch.zeros(n, device=dev)
+        self._state: dict[str, torch.Tensor] = {
+            "uav_pos": z2,
+            "uav_theta": z1,
+            "uav_v": z1,
+            "tgt_pos": z2,
+            "tgt_theta": z1,
+            "tgt_v": z1,
+            "tgt_ctrl": torch.zeros(n, dtype=torch.long, device=dev),
+            "step": torch.zeros(n, dtype=torch.long, device=dev),
+            "visible": torch.zeros(n, dtype=torch.bool, device=dev),
+            "history": torch.zeros((n, cfg.history_length, 2), device=dev),
+            "entropy": torch.zeros(n, dtype=torch.float64, device=dev),
+        }
+        self._last: dict[str, torch.Tensor] | None = None
+        self._make_specs()
+        # Lay out every world now: impossible obstacle settings fail here, at construction.
+        self._new_worlds(torch.arange(n, device=dev))
+
+    # ------------------------------------------------------------------ specs
+    def _make_specs(self) -> None:
+        cfg, n, dev = self.config, self.num_envs, self.device
+        shape = (n,)
+
+        def flag() -> Categorical:
+            return Categorical(2, shape=(*shape, 1), dtype=torch.bool, device=dev)
+
+        def real(*s: int, dtype: torch.dtype = torch.float32) -> Unbounded:
+            return Unbounded(shape=(*shape, *s), dtype=dtype, device=dev)
+
+        self.observation_spec = Composite(
+            observation=real(6),
+            target_obs=real(2),
+            obstacle_obs=real(2),
+            target_visible=flag(),
+            obstacle_visible=flag(),
+            uav_position=real(2),
+            uav_heading=real(1),
+            uav_speed=real(1),
+            target_position=real(2),
+            uav_history=real(cfg.history_length, 2),
+            entropy=real(1, dtype=torch.float64),
+            coverage=real(1),
+            step_count=real(1, dtype=torch.int64),
+            reward_terms=Composite({k: real(1) for k in REWARD_TERMS}, shape=shape, device=dev),
+            shape=shape,
+            device=dev,
+        )
+        if cfg.action_accel:
+            low = torch.tensor([-cfg.omega_max, -cfg.accel_max], device=dev).expand(n, 2)
+        else:
+            low = torch.tensor([-cfg.omega_max], device=dev).expand(n, 1)
+        self.action_spec = Bounded(low=low, high=-low, shape=low.shape, device=dev)
+        self.reward_spec = Unbounded(shape=(n, 1), device=dev)
+        self.full_done_spec = Composite(done=flag(), terminated=flag(), truncated=flag(), shape=shape, device=dev)
+
+    # ------------------------------------------------------------------ seeding
+    def _set_seed(self, seed: int | None) -> None:
+        if seed is None:
+            seed = int(torch.empty((), dtype=torch.int64).random_().item())
+        self._generator.manual_seed(int(seed) % (2**63))
+
+    # ------------------------------------------------------------------ helpers
+    def _fractions(self, distance: float) -> torch.Tensor:
+        k = max(1, int(math.ceil(distance / 0.5)))
+        return torch.arange(1, k + 1, device=self.device, dtype=torch.float32) / k
+
+    def _flat(self, world: torch.Tensor, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        """Flat index into a padded [n, side, side] grid of map cell (x, y) in ``world``."""
+        s = self._side
+        xi = (x + self._p).clamp(0, s - 1)
+        yi = (y + self._p).clamp(0, s - 1)
+        return world * (s * s) + xi * s + yi
+
+    def _blocked(self, world_base: torch.Tensor, pts: torch.Tensor) -> torch.Tensor:
+        """Whether continuous points [n, ..., 2] fall in an obstacle (or off the map)."""
+        cells = pts.round().long()
+        idx = (
+            world_base
+            + (cells[..., 0] + self._p).clamp(0, self._side - 1) * self._side
+            + (cells[..., 1] + self._p).clamp(0, self._side - 1)
+        )
+        return self._obstacle.view(-1)[idx]
+
+    def _path_blocked(
+        self, base: torch.Tensor, start: torch.Tensor, end: torch.Tensor, fr: torch.Tensor
+    ) -> torch.Tensor:
+        pts = start[:, None, :] + fr[None, :, None] * (end - start)[:, None, :]
+        return self._blocked(base.view(-1, 1), pts).any(dim=1)
+
+    # ------------------------------------------------------------------ world generation
+    def _layout(self, k: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """Rasterised obstacle and occlusion grids [k, M, M] for ``k`` fresh worlds."""
+        cfg, g, dev, m = self.config, self._generator, self.device, self._m
+        r_lo, r_hi = cfg.obstacle_radius
+        centres = torch.zeros((k, cfg.num_obstacles, 2), device=dev)
+        todo = torch.arange(k, device=dev)
+        for _ in range(_PLACEMENT_ROUNDS):
+            c, failed = place_separated_centres(
+                len(todo), cfg.num_obstacles, m, r_hi, cfg.obstacle_gap, cfg.placement_tries, g, dev
+            )
+            centres[todo] = c
+            todo = todo[failed]
+            if len(todo) == 0:
+                break
+        else:
+            raise ValueError(
+                f"env.num_obstacles={cfg.num_obstacles}: could not place the obstacles "
+                f"(radius up to {r_hi}, gap {cfg.obstacle_gap}) in a {m} x {m} map after "
+                f"{_PLACEMENT_ROUNDS} x {cfg.placement_tries} tries; lower num_obstacles, "
+                "obstacle_radius or obstacle_gap, or raise size"
+            )
+        ang, rad = random_star_polygons(centres, (r_lo, r_hi), cfg.polygon_vertices, g)
+        obstacle = rasterise_polygons(centres, ang, rad, m)
+        o_lo, o_hi = cfg.occlusion_radius
+        oc = torch.rand((k, cfg.num_occlusions, 2), generator=g, device=dev) * (m - 1)
+        o_ang, o_rad = random_star_polygons(oc, (o_lo, o_hi), cfg.polygon_vertices, g)
+        return obstacle, rasterise_polygons(oc, o_ang, o_rad, m)
+
+    def _free_positions(self, idx: torch.Tensor, clearance: float, what: str) -> torch.Tensor:
+        """Random continuous positions [len(idx), 2] at least ``clearance`` from obstacles/border."""
+        cfg, g, dev, m = self.config, self._generator, self.device, self._m
+        c = max(clearance, 0.5)
+        rc = int(math.ceil(c)) + 1
+        offs = torch.arange(-rc, rc + 1, device=dev)
+        ox, oy = torch.meshgrid(offs, offs, indexing="ij")
+        ox, oy = ox.reshape(-1), oy.reshape(-1)
+        out = torch.zeros((len(idx), 2), device=dev)
+        todo = torch.arange(len(idx), device=dev)
+        for _ in range(_PLACEMENT_ROUNDS):
+            k = len(todo)
+            cand = torch.rand((k, _START_CANDIDATES, 2), generator=g, device=dev) * (m - 1)
+            base = cand.floor().long()
+            cx = base[..., 0:1] + ox
+            cy = base[..., 1:2] + oy
+            d2 = (cx - cand[..., 0:1]) ** 2 + (cy - cand[..., 1:2]) ** 2
+            world = idx[todo].view(k, 1, 1)
+            near = d2 <= c * c
+            hit = self._obstacle.view(-1)[self._flat(world, cx, cy)] & near
+            # the cell containing the point itself must be free too (round = nearest cell centre)
+            hit |= self._blocked(idx[todo].view(k, 1) * self._side * self._side, cand)[..., None]
+            ok = ~hit.any(dim=-1)
+            first = ok.to(torch.int8).argmax(dim=1)
+            good = ok.any(dim=1)
+            out[todo[good]] = cand[torch.arange(k, device=dev), first][good]
+            todo = todo[~good]
+            if len(todo) == 0:
+                return out
+        key = "start_clearance" if what == "uav" else "num_obstacles"
+        raise ValueError(
+            f"env.{key}={getattr(cfg, key)!r}: no free start position for the {what} found after "
+            f"{_PLACEMENT_ROUNDS * _START_CANDIDATES} candidates; the obstacles leave too little room"
+        )
+
+    def _new_worlds(self, idx: torch.Tensor) -> None:
+        """Draw new maps, start states and sensing for the worlds ``idx`` (partial reset)."""
+        cfg, g, dev, m, p, k = self.config, self._generator, self.device, self._m, self._p, len(idx)
+        obstacle, occlusion = self._layout(k)
+        self._obstacle[idx] = True
+        self._obstacle[idx, p : p + m, p : p + m] = obstacle
+        self._occlusion[idx] = False
+        self._occlusion[idx, p : p + m, p : p + m] = occlusion
+        self._covered[idx] = self._obstacle[idx]  # obstacles and padding never count as new coverage
+        self._explorable[idx] = (~obstacle).sum(dim=(1, 2)).float()
+        self._info.reset(idx)
+
+        st = {key: val.clone() for key, val in self._state.items()}  # emitted tensors are never mutated
+        uav = self._free_positions(idx, cfg.start_clearance, "uav")
+        tgt = self._free_positions(idx, 0.5, "target")
+        st["uav_pos"][idx] = uav
+        st["uav_theta"][idx] = (torch.rand(k, generator=g, device=dev) * 2 - 1) * math.pi
+        st["uav_v"][idx] = cfg.uav_speed
+        st["tgt_pos"][idx] = tgt
+        st["tgt_theta"][idx] = (torch.rand(k, generator=g, device=dev) * 2 - 1) * math.pi
+        st["tgt_v"][idx] = cfg.target_speed
+        st["tgt_ctrl"][idx] = torch.randint(len(self._controls), (k,), generator=g, device=dev)
+        st["step"][idx] = 0
+        st["history"][idx] = uav[:, None, :].expand(k, cfg.history_length, 2)
+        st["entropy"][idx] = self._info.entropy()[idx]
+        self._uav_track[idx] = uav[:, None, :]
+        self._target_track[idx] = tgt[:, None, :]
+        self._covered_count[idx] = 0.0
+        sense = self._sense(st, idx, update_density=False)
+        st["visible"][idx] = sense["target_visible"].squeeze(-1)
+        self._state = st
+        if self._last is None:  # construction: every world was just laid out
+            self._last = sense
+        else:
+            self._last = {key: val.clone() for key, val in self._last.items()}
+            for key, val in sense.items():
+                self._last[key][idx] = val
+
+    # ------------------------------------------------------------------ sensing
+    def _sense(
+        self, st: dict[str, torch.Tensor], idx: torch.Tensor | None, update_density: bool
+    ) -> dict[str, torch.Tensor]:
+        """FOV window of the worlds ``idx`` (None: all): observations, coverage and, when
+        ``update_density``, the density update of Sec 3.2 (which needs all worlds)."""
+        cfg, dev = self.config, self.device
+        if idx is None:
+            world = torch.arange(self.num_envs, device=dev)[:, None]
+            pos, theta, tgt = st["uav_pos"], st["uav_theta"], st["tgt_pos"]
+        else:
+            world = idx[:, None]
+            pos, theta, tgt = st["uav_pos"][idx], st["uav_theta"][idx], st["tgt_pos"][idx]
+        n = len(world)
+        base = pos.floor().long()
+        cx = base[:, 0:1] + self._win_dx
+        cy = base[:, 1:2] + self._win_dy
+        dxw, dyw = cx - pos[:, 0:1], cy - pos[:, 1:2]
+        d2 = dxw * dxw + dyw * dyw
+        in_disc = d2 <= self._r2
+        m = self._m
+        in_map = (cx >= 0) & (cx < m) & (cy >= 0) & (cy < m)
+        flat = self._flat(world, cx, cy)
+        out: dict[str, torch.Tensor] = {}
+        if update_density:
+            out["entropy"] = self._info.update(flat, in_disc & in_map)
+        cov = self._covered.view(-1)
+        fresh = in_disc & ~cov[flat]
+        cov[flat[fresh]] = True
+        self._covered_count[world.squeeze(1)] += fresh.sum(dim=1).float()
+
+        # nearest obstacle cell within R (off-map cells are obstacles)
+        obst = self._obstacle.view(-1)[flat] & in_disc
+        od2 = torch.where(obst, d2, torch.full_like(d2, float("inf")))
+        best_d2, best = od2.min(dim=1)
+        ovis = torch.isfinite(best_d2)
+        ox = dxw.gather(1, best[:, None]).squeeze(1)
+        oy = dyw.gather(1, best[:, None]).squeeze(1)
+
+        # target: inside the FOV disc and not in an occlusion zone
+        rel = tgt - pos
+        tgt_d2 = (rel * rel).sum(dim=1)
+        tcell = tgt.round().long()
+        occluded = self._occlusion.view(-1)[self._flat(world.squeeze(1), tcell[:, 0], tcell[:, 1])]
+        tvis = (tgt_d2 <= self._r2) & ~occluded
+
+        noise = torch.randn((n, 4), generator=self._generator, device=dev)
+        r = float(cfg.fov_radius)
+        rho_g = (tgt_d2.sqrt() + cfg.sigma_g * noise[:, 0]).clamp(min=0.0)
+        phi_g = wrap_angle(torch.atan2(rel[:, 1], rel[:, 0]) - theta + cfg.sigma_g * noise[:, 1])
+        rho_o = (torch.where(ovis, best_d2, 0.0).sqrt() + cfg.sigma_o * noise[:, 2]).clamp(min=0.0)
+        phi_o = wrap_angle(torch.atan2(oy, ox) - theta + cfg.sigma_o * noise[:, 3])
+        sentinel = torch.tensor([r, 0.0], device=dev)
+        out["target_obs"] = torch.where(tvis[:, None], torch.stack((rho_g, phi_g), 1), sentinel)
+        out["obstacle_obs"] = torch.where(ovis[:, None], torch.stack((rho_o, phi_o), 1), sentinel)
+        out["target_visible"] = tvis[:, None]
+        out["obstacle_visible"] = ovis[:, None]
+        return out
+
+    # ------------------------------------------------------------------ TorchRL API
+    def _output(
+        self,
+        st: dict[str, torch.Tensor],
+        sense: dict[str, torch.Tensor],
+        terms: dict[str, torch.Tensor] | None,
+        terminated: torch.Tensor,
+        truncated: torch.Tensor,
+    ) -> TensorDict:
+        n, dev = self.num_envs, self.device
+        tv, ov = sense["target_visible"], sense["obstacle_visible"]
+        obs = torch.cat((sense["target_obs"], sense["obstacle_obs"], tv.float(), ov.float()), dim=1)
+        if terms is None:
+            terms = {k: torch.zeros((n, 1), device=dev) for k in REWARD_TERMS}
+        td = TensorDict(
+            {
+                "observation": obs,
+                "target_obs": sense["target_obs"],
+                "obstacle_obs": sense["obstacle_obs"],
+                "target_visible": tv,
+                "obstacle_visible": ov,
+                "uav_position": st["uav_pos"],
+                "uav_heading": st["uav_theta"][:, None],
+                "uav_speed": st["uav_v"][:, None],
+                "target_position": st["tgt_pos"],
+                "uav_history": st["history"],
+                "entropy": st["entropy"][:, None],
+                "coverage": (self._covered_count / self._explorable.clamp(min=1))[:, None],
+                "step_count": st["step"][:, None],
+                "reward_terms": TensorDict(terms, batch_size=[n]),
+                "terminated": terminated,
+                "truncated": truncated,
+                "done": terminated | truncated,
+            },
+            batch_size=[n],
+            device=dev,
+        )
+        return td
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
+        n, dev = self.num_envs, self.device
+        mask = None if tensordict is None else tensordict.get("_reset", None)
+        if mask is None:
+            idx = torch.arange(n, device=dev)
+        else:
+            idx = mask.reshape(n, -1).any(dim=1).nonzero().squeeze(1)
+        if len(idx):
+            self._new_worlds(idx)
+        false = torch.zeros((n, 1), dtype=torch.bool, device=dev)
+        assert self._last is not None
+        return self._output(self._state, self._last, None, false, false.clone())
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        cfg, dev, n, g = self.config, self.device, self.num_envs, self._generator
+        old = self._state
+        action = tensordict.get("action").to(dev).detach()
+        omega = action[:, 0].clamp(-cfg.omega_max, cfg.omega_max)
+        theta = wrap_angle(old["uav_theta"] + omega * cfg.dt)  # theta_{t+1} = theta_t + omega dt
+        v = old["uav_v"]
+        if cfg.action_accel:  # v_{t+1} = v_t + a dt
+            acc = action[:, 1].clamp(-cfg.accel_max, cfg.accel_max)
+            v = (v + acc * cfg.dt).clamp(cfg.speed_range[0], cfg.speed_range[1])
+        heading = torch.stack((torch.cos(theta), torch.sin(theta)), dim=1)
+        pos = old["uav_pos"] + (v * cfg.dt)[:, None] * heading
+        base = self._world_base.squeeze(1)
+        collided = self._path_blocked(base, old["uav_pos"], pos, self._uav_sub)
+
+        # target: Markov-chain controls (Sec 2.2) with velocity-obstacle avoidance
+        ctrl = old["tgt_ctrl"]
+        n_ctrl = len(self._controls)
+        if n_ctrl > 1:
+            switch = torch.rand(n, generator=g, device=dev) >= cfg.target_p_l
+            jump = torch.randint(1, n_ctrl, (n,), generator=g, device=dev)
+            ctrl = torch.where(switch, torch.remainder(ctrl + jump, n_ctrl), ctrl)
+        a_g, w_g = self._controls[ctrl, 0], self._controls[ctrl, 1]
+        v_g = (old["tgt_v"] + a_g * cfg.dt).clamp(0.0, 2 * cfg.target_speed)
+        cand = old["tgt_theta"][:, None] + w_g[:, None] * cfg.dt + self._vo[None, :]  # [n, C]
+        dirs = torch.stack((torch.cos(cand), torch.sin(cand)), dim=-1)  # [n, C, 2]
+        ray = old["tgt_pos"][:, None, None, :] + self._look[None, None, :, None] * dirs[:, :, None, :]
+        free = ~self._blocked(self._world_base[:, :, None], ray).any(dim=-1)  # [n, C]
+        choice = free.to(torch.int8).argmax(dim=1)
+        tgt_theta = cand.gather(1, choice[:, None]).squeeze(1)
+        tgt_dir = dirs[torch.arange(n, device=dev), choice]
+        tgt_pos = old["tgt_pos"] + (v_g * cfg.dt)[:, None] * tgt_dir
+        failed = ~free.any(dim=1) | self._path_blocked(base, old["tgt_pos"], tgt_pos, self._tgt_sub)
+        # failed avoidance: the move is discarded and a new heading drawn (the target never enters Z)
+        tgt_pos = torch.where(failed[:, None], old["tgt_pos"], tgt_pos)
+        redraw = (torch.rand(n, generator=g, device=dev) * 2 - 1) * math.pi
+        tgt_theta = wrap_angle(torch.where(failed, redraw, tgt_theta))
+
+        step = old["step"] + 1
+        st = {
+            "uav_pos": pos,
+            "uav_theta": theta,
+            "uav_v": v,
+            "tgt_pos": tgt_pos,
+            "tgt_theta": tgt_theta,
+            "tgt_v": v_g,
+            "tgt_ctrl": ctrl,
+            "step": step,
+            "history": torch.cat((old["history"][:, 1:], pos[:, None, :]), dim=1),
+        }
+        sense = self._sense(st, None, update_density=True)
+        st["entropy"] = sense.pop("entropy")
+        visible = sense["target_visible"].squeeze(1)
+        st["visible"] = visible
+        t_idx = step.clamp(max=cfg.max_steps)
+        ar = torch.arange(n, device=dev)
+        self._uav_track[ar, t_idx] = pos
+        self._target_track[ar, t_idx] = tgt_pos
+
+        terms = {  # Sec 3.4: r = r1 + r2 + r3 + r4
+            "search": (cfg.k1 * (st["entropy"] - old["entropy"])).float()[:, None],
+            "tracking": (cfg.k2 * visible.float())[:, None],
+            "loss": (-cfg.k3 * (old["visible"] & ~visible).float())[:, None],
+            "collision": (-cfg.k4 * collided.float())[:, None],
+        }
+        self._state = st
+        self._last = sense
+        td = self._output(st, sense, terms, collided[:, None], (step >= cfg.max_steps)[:, None])
+        td.set("reward", terms["search"] + terms["tracking"] + terms["loss"] + terms["collision"])
+        return td
+
+    def place(
+        self,
+        uav_position: torch.Tensor | None = None,
+        uav_heading: torch.Tensor | None = None,
+        target_position: torch.Tensor | None = None,
+        target_heading: torch.Tensor | None = None,
+        obstacle: torch.Tensor | None = None,
+        occlusion: torch.Tensor | None = None,
+    ) -> TensorDictBase:
+        """Script the start of the current episode in every world (for tests and scripted experiments).
+
+        Call right after ``reset()``. Positions are [n, 2], headings [n], maps bool [n, M, M] indexed
+        [x, y]; ``None`` keeps the drawn value. History, tracks, coverage and density restart from the
+        placed state; returns the observation TensorDict, like ``reset()``.
+        """
+        n, m, p, dev = self.num_envs, self._m, self._p, self.device
+        all_idx = torch.arange(n, device=dev)
+        if obstacle is not None:
+            self._obstacle[:, p : p + m, p : p + m] = obstacle.to(dev, torch.bool)
+            self._explorable = (~obstacle.to(dev, torch.bool)).sum(dim=(1, 2)).float()
+        if occlusion is not None:
+            self._occlusion[:, p : p + m, p : p + m] = occlusion.to(dev, torch.bool)
+        st = {key: val.clone() for key, val in self._state.items()}
+        for key, val in (
+            ("uav_pos", uav_position),
+            ("uav_theta", uav_heading),
+            ("tgt_pos", target_position),
+            ("tgt_theta", target_heading),
+        ):
+            if val is not None:
+                st[key] = torch.as_tensor(val, dtype=torch.float32, device=dev).reshape(st[key].shape).clone()
+        st["step"] = torch.zeros_like(st["step"])
+        st["history"] = st["uav_pos"][:, None, :].expand_as(st["history"]).clone()
+        self._covered.copy_(self._obstacle)
+        self._covered_count.zero_()
+        self._info.reset(all_idx)
+        st["entropy"] = self._info.entropy().clone()
+        self._uav_track[:] = st["uav_pos"][:, None, :]
+        self._target_track[:] = st["tgt_pos"][:, None, :]
+        self._last = self._sense(st, all_idx, update_density=False)
+        st["visible"] = self._last["target_visible"].squeeze(1)
+        self._state = st
+        false = torch.zeros((n, 1), dtype=torch.bool, device=dev)
+        return self._output(st, self._last, None, false, false.clone())
+
+    # ------------------------------------------------------------------ inspection & rendering
+    def world_maps(self, world: int = 0) -> dict[str, np.ndarray]:
+        """Obstacle/occlusion/covered grids and density Phi of one world, [M, M] arrays indexed [x, y]."""
+        p, m = self._p, self._m
+        sl = (world, slice(p, p + m), slice(p, p + m))
+        obstacle = self._obstacle[sl].cpu().numpy().copy()  # copies: a later reset must not change them
+        return {
+            "obstacle": obstacle,
+            "occlusion": self._occlusion[sl].cpu().numpy().copy(),
+            "covered": self._covered[sl].cpu().numpy() & ~obstacle,
+            "density": self._info.density()[world].cpu().numpy(),
+        }
+
+    def tracks(self, world: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """UAV and target positions since the episode start (inclusive) for one world, [t + 1, 2]."""
+        t = int(self._state["step"][world].clamp(max=self.config.max_steps))
+        return (
+            self._uav_track[world, : t + 1].cpu().numpy().copy(),
+            self._target_track[world, : t + 1].cpu().numpy().copy(),
+        )
+
+    def render(self, world: int = 0, scale: int = 4) -> np.ndarray:
+        """RGB image [M*scale, M*scale, 3] (uint8, y up) of one world: see ``uav_torchrl.viz``."""
+        from uav_torchrl.viz.episode import render_world
+
+        uav, tgt = self.tracks(world)
+        return render_world(self.world_maps(world), uav, tgt, float(self.config.fov_radius), scale)
