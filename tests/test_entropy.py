@@ -50,7 +50,7 @@ def run_env(alpha: float, steps: int, seed: int = 3, size: int = 125):
 def test_incremental_entropy_matches_direct_formula_over_500_steps():
     env, pos, ent = run_env(alpha=0.015, steps=500)
     ref = direct_entropy_run(pos, 125, 12.0, 0.015)
-    assert max(abs(a - b) for a, b in zip(ent, ref, strict=False)) <= 1e-6
+    assert max(abs(a - b) for a, b in zip(ent, ref, strict=True)) <= 1e-6
     assert ent[0] < math.log(125 * 125)  # the first update concentrates mass: H drops below log A
 
 
@@ -58,7 +58,7 @@ def test_renormalisation_path_stays_exact():
     # alpha = 0.06: the scale (1 - alpha)^t falls below 1e-6 after ~220 steps and is folded back
     env, pos, ent = run_env(alpha=0.06, steps=400, size=60)
     ref = direct_entropy_run(pos, 60, 12.0, 0.06)
-    assert max(abs(a - b) for a, b in zip(ent, ref, strict=False)) <= 1e-6
+    assert max(abs(a - b) for a, b in zip(ent, ref, strict=True)) <= 1e-6
     assert abs(float(env._info.density().sum()) - 1.0) < 1e-9
 
 
@@ -67,7 +67,7 @@ def test_alpha_edge_cases():
     assert all(abs(h - math.log(3600)) < 1e-9 for h in ent0)  # nothing ever changes
     env, pos, ent1 = run_env(alpha=1.0, steps=20, size=60)
     ref = direct_entropy_run(pos, 60, 12.0, 1.0)  # Phi_t = J_r / A_r: H = log A_r
-    assert max(abs(a - b) for a, b in zip(ent1, ref, strict=False)) <= 1e-9
+    assert max(abs(a - b) for a, b in zip(ent1, ref, strict=True)) <= 1e-9
 
 
 def test_search_reward_is_k1_times_entropy_change():

@@ -26,7 +26,8 @@ class InformationDensityMap:
     """Per-world information correlation density on a padded grid [n, M + 2p, M + 2p] (float64).
 
     Padding cells (outside the map) are never counted: FOV windows are read and written through
-    flat indices into the padded grid, with a mask selecting the in-map cells of the FOV.
+    flat indices into the padded grid, with a mask selecting the in-map cells of the FOV. Padding
+    holds 1.0 so that every window value is positive (x log x without the 0 log 0 case).
     """
 
     def __init__(self, num_envs: int, size: int, pad: int, alpha: float, device: torch.device) -> None:
@@ -46,7 +47,7 @@ class InformationDensityMap:
     def reset(self, idx: torch.Tensor) -> None:
         """Phi_0 = 1 / A on the map, for the worlds ``idx``."""
         p, m = self.pad, self.size
-        self.q[idx] = 0.0
+        self.q[idx] = 1.0
         self.q[idx, p : p + m, p : p + m] = 1.0 / self.area
         self.scale[idx] = 1.0
         self._resum(idx)
@@ -65,33 +66,31 @@ class InformationDensityMap:
         s = self.scale
         return -torch.special.xlogy(s, s) * self.s1 - s * self.s2
 
-    def update(self, flat_idx: torch.Tensor, in_fov: torch.Tensor) -> torch.Tensor:
-        """One step of the density update for all worlds; returns the new entropy [n].
+    def decay(self) -> torch.Tensor:
+        """Apply the global (1 - alpha) decay to the scale; returns alpha / s_t per world, the factor
+        by which J_r / A_r enters ``Q`` (see :func:`uav_torchrl.envs.fov.window_chunk`)."""
+        self.scale.mul_(1.0 - self.alpha)
+        return self.alpha / self.scale
 
-        ``flat_idx`` [n, K] indexes ``q.view(-1)`` (the FOV window of every world, cells unique per
-        world); ``in_fov`` [n, K] marks the cells of F_t inside the map (J_r = 1 there).
-        """
-        a = self.alpha
-        area_r = in_fov.sum(dim=1).clamp(min=1).to(torch.float64)  # A_r
-        if a >= 1.0:  # Phi_t = J_r / A_r exactly: the old map is forgotten (O(M^2), degenerate case)
-            self.q.zero_()
-            self.scale.fill_(1.0)
-            add = in_fov.to(torch.float64) / area_r[:, None]
-            self.q.view(-1)[flat_idx.reshape(-1)] = add.reshape(-1)
-            self._resum(torch.arange(self.q.shape[0], device=self.q.device))
-            return self.entropy()
-        self.scale.mul_(1.0 - a)
-        flat_q = self.q.view(-1)
-        old = flat_q[flat_idx]
-        add = torch.where(in_fov, (a / area_r / self.scale)[:, None], torch.zeros((), dtype=old.dtype))
-        new = old + add
-        flat_q[flat_idx] = new
-        self.s1 += add.sum(dim=1)
-        self.s2 += (_xlogx(new) - _xlogx(old)).sum(dim=1)
+    def apply(self, s1_increment: torch.Tensor, s2_increment: torch.Tensor) -> torch.Tensor:
+        """Add the window increments of S1 and S2, fold small scales back; returns the entropy [n]."""
+        self.s1 += s1_increment
+        self.s2 += s2_increment
         small = self.scale < _RENORMALISE_BELOW
         if bool(small.any()):
             idx = small.nonzero().squeeze(1)
             self.q[idx] *= self.scale[idx, None, None]
             self.scale[idx] = 1.0
             self._resum(idx)
+        return self.entropy()
+
+    def replace(self, flat_idx: torch.Tensor, in_fov: torch.Tensor) -> torch.Tensor:
+        """alpha = 1: Phi_t = J_r / A_r exactly, the old map is forgotten (O(M^2), degenerate case)."""
+        area_r = in_fov.sum(dim=1).clamp(min=1).to(torch.float64)
+        self.inner().zero_()
+        self.scale.fill_(1.0)
+        window = torch.take(self.q, flat_idx)
+        new = torch.where(in_fov, 1.0 / area_r[:, None], window)  # padding keeps its 1.0
+        self.q.view(-1).index_put_((flat_idx.reshape(-1),), new.reshape(-1))
+        self._resum(torch.arange(self.q.shape[0], device=self.q.device))
         return self.entropy()

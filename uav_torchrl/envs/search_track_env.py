@@ -19,6 +19,9 @@ from torchrl.envs import EnvBase
 
 from .config import EnvConfig
 from .entropy import InformationDensityMap
+from .fov import COVERED as _COVERED
+from .fov import OBSTACLE as _OBSTACLE
+from .fov import FovKernel
 from .geometry import place_separated_centres, random_star_polygons, rasterise_polygons
 
 REWARD_TERMS = ("search", "tracking", "loss", "collision")
@@ -82,10 +85,13 @@ class UAVSearchTrackEnv(EnvBase):
         m, p = cfg.size, cfg.pad
         self._m, self._p, self._side = m, p, m + 2 * p
         self._r2 = float(cfg.fov_radius) ** 2
-        rc = int(math.ceil(cfg.fov_radius))
-        offs = torch.arange(-rc, rc + 2, device=dev)  # floor(x) - R .. floor(x) + R + 1 covers the disc
-        ox, oy = torch.meshgrid(offs, offs, indexing="ij")
-        self._win_dx, self._win_dy = ox.reshape(1, -1), oy.reshape(1, -1)
+        # FOV window: cells round(x) - h .. round(x) + h per axis, h = floor(R + 1/2), cover every cell
+        # c with |c - x| <= R (|x - round(x)| <= 1/2)
+        self._rc = rc = int(math.floor(cfg.fov_radius + 0.5))
+        self._win = torch.arange(-rc, rc + 1, device=dev)
+        self._win_f = self._win.float()
+        self._win_flat = (self._win[:, None] * self._side + self._win[None, :]).reshape(1, -1)
+        self._kernel = FovKernel(compile=cfg.compile_fov)
         self._world_base = (torch.arange(n, device=dev) * self._side * self._side)[:, None]
         self._vo = _vo_offsets().to(dev)
         n_look = max(1, int(math.ceil(cfg.target_lookahead)))
@@ -96,9 +102,10 @@ class UAVSearchTrackEnv(EnvBase):
         self._tgt_sub = self._fractions(max(2 * cfg.target_speed, 1e-6) * cfg.dt)
 
         side = self._side
-        self._obstacle = torch.ones((n, side, side), dtype=torch.bool, device=dev)
+        # per cell: _OBSTACLE (padding included: leaving the map is a collision) and _COVERED (ever in
+        # the FOV; set from the start on obstacle and padding cells so they never count as coverage)
+        self._cells = torch.full((n, side, side), _OBSTACLE | _COVERED, dtype=torch.uint8, device=dev)
         self._occlusion = torch.zeros((n, side, side), dtype=torch.bool, device=dev)
-        self._covered = torch.ones((n, side, side), dtype=torch.bool, device=dev)
         self._explorable = torch.ones(n, device=dev)
         self._covered_count = torch.zeros(n, device=dev)
         self._info = InformationDensityMap(n, m, p, cfg.alpha, dev)
@@ -187,7 +194,7 @@ class UAVSearchTrackEnv(EnvBase):
             + (cells[..., 0] + self._p).clamp(0, self._side - 1) * self._side
             + (cells[..., 1] + self._p).clamp(0, self._side - 1)
         )
-        return self._obstacle.view(-1)[idx]
+        return (torch.take(self._cells, idx) & _OBSTACLE).bool()
 
     def _path_blocked(
         self, base: torch.Tensor, start: torch.Tensor, end: torch.Tensor, fr: torch.Tensor
@@ -243,7 +250,7 @@ class UAVSearchTrackEnv(EnvBase):
             d2 = (cx - cand[..., 0:1]) ** 2 + (cy - cand[..., 1:2]) ** 2
             world = idx[todo].view(k, 1, 1)
             near = d2 <= c * c
-            hit = self._obstacle.view(-1)[self._flat(world, cx, cy)] & near
+            hit = (torch.take(self._cells, self._flat(world, cx, cy)) & _OBSTACLE).bool() & near
             # the cell containing the point itself must be free too (round = nearest cell centre)
             hit |= self._blocked(idx[todo].view(k, 1) * self._side * self._side, cand)[..., None]
             ok = ~hit.any(dim=-1)
@@ -263,11 +270,11 @@ class UAVSearchTrackEnv(EnvBase):
         """Draw new maps, start states and sensing for the worlds ``idx`` (partial reset)."""
         cfg, g, dev, m, p, k = self.config, self._generator, self.device, self._m, self._p, len(idx)
         obstacle, occlusion = self._layout(k)
-        self._obstacle[idx] = True
-        self._obstacle[idx, p : p + m, p : p + m] = obstacle
+        cells = torch.full((k, self._side, self._side), _OBSTACLE | _COVERED, dtype=torch.uint8, device=dev)
+        cells[:, p : p + m, p : p + m] = obstacle.to(torch.uint8) * (_OBSTACLE | _COVERED)
+        self._cells[idx] = cells
         self._occlusion[idx] = False
         self._occlusion[idx, p : p + m, p : p + m] = occlusion
-        self._covered[idx] = self._obstacle[idx]  # obstacles and padding never count as new coverage
         self._explorable[idx] = (~obstacle).sum(dim=(1, 2)).float()
         self._info.reset(idx)
 
@@ -310,31 +317,44 @@ class UAVSearchTrackEnv(EnvBase):
         else:
             world = idx[:, None]
             pos, theta, tgt = st["uav_pos"][idx], st["uav_theta"][idx], st["tgt_pos"][idx]
-        n = len(world)
-        base = pos.floor().long()
-        cx = base[:, 0:1] + self._win_dx
-        cy = base[:, 1:2] + self._win_dy
-        dxw, dyw = cx - pos[:, 0:1], cy - pos[:, 1:2]
-        d2 = dxw * dxw + dyw * dyw
-        in_disc = d2 <= self._r2
-        m = self._m
-        in_map = (cx >= 0) & (cx < m) & (cy >= 0) & (cy < m)
-        flat = self._flat(world, cx, cy)
+        n, m, p, rc = len(world), self._m, self._p, self._rc
+        # window origin, kept inside the padded grid (only a world stepped on after its end needs it)
+        base = pos.round().clamp(rc - p, m + p - rc - 1)
+        bl = base.long()
+        dx = base[:, 0:1] + self._win_f - pos[:, 0:1]  # [n, K1]: cell x minus UAV x
+        dy = base[:, 1:2] + self._win_f - pos[:, 1:2]
+        cx, cy = bl[:, 0:1] + self._win, bl[:, 1:2] + self._win
+        in_map = (((cx >= 0) & (cx < m))[:, :, None] & ((cy >= 0) & (cy < m))[:, None, :]).reshape(n, -1)
+        side = self._side
+        flat = (world.squeeze(1) * side * side + (bl[:, 0] + p) * side + (bl[:, 1] + p))[:, None] + self._win_flat
         out: dict[str, torch.Tensor] = {}
-        if update_density:
-            out["entropy"] = self._info.update(flat, in_disc & in_map)
-        cov = self._covered.view(-1)
-        fresh = in_disc & ~cov[flat]
-        cov[flat[fresh]] = True
-        self._covered_count[world.squeeze(1)] += fresh.sum(dim=1).float()
+        info = self._info
+        coef = torch.zeros(n, dtype=torch.float64, device=dev)
+        if update_density and info.alpha >= 1.0:
+            d2 = ((dx * dx)[:, :, None] + (dy * dy)[:, None, :]).reshape(n, -1)
+            out["entropy"] = info.replace(flat, (d2 <= self._r2) & in_map)
+        elif update_density:
+            coef = info.decay()
+        s1, s2, fresh, best_d2, best = self._kernel(
+            info.q.view(-1),
+            self._cells.view(-1),
+            flat,
+            dx,
+            dy,
+            in_map,
+            coef,
+            self._r2,
+            update_density and info.alpha < 1.0,
+        )
+        if update_density and info.alpha < 1.0:
+            out["entropy"] = info.apply(s1, s2)
+        self._covered_count[world.squeeze(1)] += fresh.float()
 
         # nearest obstacle cell within R (off-map cells are obstacles)
-        obst = self._obstacle.view(-1)[flat] & in_disc
-        od2 = torch.where(obst, d2, torch.full_like(d2, float("inf")))
-        best_d2, best = od2.min(dim=1)
         ovis = torch.isfinite(best_d2)
-        ox = dxw.gather(1, best[:, None]).squeeze(1)
-        oy = dyw.gather(1, best[:, None]).squeeze(1)
+        k1 = self._win.numel()
+        ox = dx.gather(1, (best // k1)[:, None]).squeeze(1)
+        oy = dy.gather(1, (best % k1)[:, None]).squeeze(1)
 
         # target: inside the FOV disc and not in an occlusion zone
         rel = tgt - pos
@@ -497,8 +517,9 @@ class UAVSearchTrackEnv(EnvBase):
         n, m, p, dev = self.num_envs, self._m, self._p, self.device
         all_idx = torch.arange(n, device=dev)
         if obstacle is not None:
-            self._obstacle[:, p : p + m, p : p + m] = obstacle.to(dev, torch.bool)
-            self._explorable = (~obstacle.to(dev, torch.bool)).sum(dim=(1, 2)).float()
+            obstacle = obstacle.to(dev, torch.bool)
+            self._cells[:, p : p + m, p : p + m] = obstacle.to(torch.uint8) * _OBSTACLE
+            self._explorable = (~obstacle).sum(dim=(1, 2)).float()
         if occlusion is not None:
             self._occlusion[:, p : p + m, p : p + m] = occlusion.to(dev, torch.bool)
         st = {key: val.clone() for key, val in self._state.items()}
@@ -512,7 +533,7 @@ class UAVSearchTrackEnv(EnvBase):
                 st[key] = torch.as_tensor(val, dtype=torch.float32, device=dev).reshape(st[key].shape).clone()
         st["step"] = torch.zeros_like(st["step"])
         st["history"] = st["uav_pos"][:, None, :].expand_as(st["history"]).clone()
-        self._covered.copy_(self._obstacle)
+        self._cells.copy_((self._cells & _OBSTACLE) * (_OBSTACLE | _COVERED))
         self._covered_count.zero_()
         self._info.reset(all_idx)
         st["entropy"] = self._info.entropy().clone()
@@ -529,11 +550,12 @@ class UAVSearchTrackEnv(EnvBase):
         """Obstacle/occlusion/covered grids and density Phi of one world, [M, M] arrays indexed [x, y]."""
         p, m = self._p, self._m
         sl = (world, slice(p, p + m), slice(p, p + m))
-        obstacle = self._obstacle[sl].cpu().numpy().copy()  # copies: a later reset must not change them
+        cells = self._cells[sl].cpu().numpy()
+        obstacle = (cells & _OBSTACLE) != 0  # new arrays: a later reset must not change them
         return {
             "obstacle": obstacle,
             "occlusion": self._occlusion[sl].cpu().numpy().copy(),
-            "covered": self._covered[sl].cpu().numpy() & ~obstacle,
+            "covered": ((cells & _COVERED) != 0) & ~obstacle,
             "density": self._info.density()[world].cpu().numpy(),
         }
 

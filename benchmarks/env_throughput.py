@@ -1,0 +1,58 @@
+"""Env throughput: env-steps/s for num_envs in {1, 16, 256, 1024} and sizes {125, 300}.
+
+Fixed-action policy (omega = 0.1), stepping through TorchRL's ``step_and_maybe_reset`` so done worlds
+are partially reset as a collector would. Prints a table and the per-step cost ratio size 300 / 125
+(target <= 1.3: the per-step update is O(R^2), independent of M). Run: ``python benchmarks/env_throughput.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import torch
+
+from uav_torchrl.envs import UAVSearchTrackEnv
+
+
+def steps_per_second(num_envs: int, size: int, steps: int, reset: bool = True) -> float:
+    env = UAVSearchTrackEnv(num_envs=num_envs, size=size, seed=0)
+    td = env.reset()
+    td["action"] = torch.full((num_envs, 1), 0.1)
+    action = td["action"].clone()
+    for _ in range(5):  # warm-up
+        _, td = env.step_and_maybe_reset(td) if reset else (None, env.step(td)["next"])
+        td["action"] = action
+    start = time.perf_counter()
+    for _ in range(steps):
+        if reset:
+            _, td = env.step_and_maybe_reset(td)
+        else:
+            td = env.step(td)["next"]
+        td["action"] = action
+    return num_envs * steps / (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--steps", type=int, default=200, help="timed steps per configuration")
+    parser.add_argument("--threads", type=int, default=0, help="torch threads (0: torch default)")
+    args = parser.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, {args.steps} steps each")
+    print(f"{'num_envs':>9} {'size':>5} {'env-steps/s':>12} {'us/world-step':>14}")
+    rates: dict[tuple[int, int], float] = {}
+    for n in (1, 16, 256, 1024):
+        for size in (125, 300):
+            steps = args.steps if n >= 16 else args.steps * 4
+            rates[n, size] = r = steps_per_second(n, size, steps)
+            print(f"{n:>9} {size:>5} {r:>12,.0f} {1e6 / r:>14.2f}")
+    print("\nper-step cost ratio size 300 / size 125 (target <= 1.3):")
+    for n in (1, 16, 256, 1024):
+        print(f"  num_envs={n:<5} {rates[n, 125] / rates[n, 300]:.3f}")
+    print(f"\nnum_envs=1024 size=125: {rates[1024, 125]:,.0f} env-steps/s (target >= 100,000)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,91 @@
+"""The per-step FOV kernel: density update (Sec 3.2), coverage and nearest obstacle in one window pass.
+
+Each world reads and writes only the (2R + 2)^2 cells of its FOV window, through flat indices into
+padded grids. Worlds are processed in chunks so the window-sized temporaries stay in cache (about 2x
+faster than one batch-wide pass on a 2-core CPU); ``torch.compile`` of the chunk kernel fuses the
+element-wise chain for another ~2x and is opt-in (``env.compile_fov=true``: ~20 s of compilation first).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import torch
+
+CHUNK = 256  # worlds per kernel call
+
+OBSTACLE, COVERED = 1, 2  # bit flags of the uint8 cell grid (one gather reads both)
+
+
+def window_chunk(
+    q: torch.Tensor,
+    cells: torch.Tensor,
+    flat: torch.Tensor,
+    dx: torch.Tensor,
+    dy: torch.Tensor,
+    in_map: torch.Tensor,
+    decay_coef: torch.Tensor,
+    r2: float,
+    update_density: bool,
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    """FOV window step for a chunk of ``n`` worlds (in place on ``q`` and ``cells``).
+
+    ``flat`` [n, K1*K1] flat window indices; ``dx``/``dy`` [n, K1] cell-minus-UAV offsets per axis;
+    ``in_map`` [n, K1*K1]; ``decay_coef`` [n] = alpha / s_t (the density scale after decay).
+    Returns the increments of S1 = sum Q and S2 = sum Q log Q, the newly covered cell count, and the
+    squared distance and window index of the nearest obstacle cell in the FOV (inf if none).
+    """
+    n = flat.shape[0]
+    d2 = ((dx * dx)[:, :, None] + (dy * dy)[:, None, :]).reshape(n, -1)
+    in_disc = d2 <= r2
+    if update_density:
+        in_fov = in_disc & in_map  # J_r
+        area_r = in_fov.sum(dim=1).clamp(min=1).to(torch.float64)  # A_r
+        old = torch.take(q, flat)
+        add = in_fov * (decay_coef / area_r)[:, None]
+        new = old + add
+        q.index_put_((flat.reshape(-1),), new.reshape(-1))
+        s1 = add.sum(dim=1)
+        # every window value is > 0 (Q starts at 1/A and only grows; padding holds 1): x log x is safe
+        s2 = (new * new.log() - old * old.log()).sum(dim=1)
+    else:
+        s1 = s2 = torch.zeros(n, dtype=q.dtype, device=q.device)
+    flags = torch.take(cells, flat)
+    fresh = (in_disc & ((flags & COVERED) == 0)).sum(dim=1)
+    cells.index_put_((flat.reshape(-1),), (flags | (in_disc.to(torch.uint8) * COVERED)).reshape(-1))
+    od2 = torch.where(((flags & OBSTACLE) != 0) & in_disc, d2, torch.full_like(d2, float("inf")))
+    best_d2, best = od2.min(dim=1)
+    return s1, s2, fresh, best_d2, best
+
+
+class FovKernel:
+    """Runs :func:`window_chunk` over all worlds chunk by chunk, eagerly or compiled."""
+
+    def __init__(self, compile: bool = False) -> None:
+        self._fn: Callable[..., tuple[torch.Tensor, ...]] = window_chunk
+        if compile:
+            self._fn = torch.compile(window_chunk, dynamic=False)
+
+    def __call__(
+        self,
+        q: torch.Tensor,
+        cells: torch.Tensor,
+        flat: torch.Tensor,
+        dx: torch.Tensor,
+        dy: torch.Tensor,
+        in_map: torch.Tensor,
+        decay_coef: torch.Tensor,
+        r2: float,
+        update_density: bool,
+    ) -> tuple[torch.Tensor, ...]:
+        n = flat.shape[0]
+        parts = []
+        for i in range(0, n, CHUNK):
+            sl = slice(i, i + CHUNK)
+            # the compiled kernel sees one shape only: full chunks of the per-step update
+            full = update_density and min(n - i, CHUNK) == CHUNK
+            fn = self._fn if full else window_chunk
+            parts.append(fn(q, cells, flat[sl], dx[sl], dy[sl], in_map[sl], decay_coef[sl], r2, update_density))
+        if len(parts) == 1:
+            return parts[0]
+        return tuple(torch.cat(p) for p in zip(*parts, strict=True))
