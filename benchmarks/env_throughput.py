@@ -1,7 +1,9 @@
 """Env throughput: env-steps/s for num_envs in {1, 16, 256, 1024} and sizes {125, 300}.
 
-Fixed-action policy (omega = 0.1), stepping through TorchRL's ``step_and_maybe_reset`` so done worlds
-are partially reset as a collector would. Prints a table and the per-step cost ratio size 300 / 125
+Fixed-action policy (omega = 0.1). Two columns: ``step`` times ``env.step`` alone (worlds that finished
+keep stepping: the cost of the step itself), ``step+reset`` steps through TorchRL's
+``step_and_maybe_reset`` so finished worlds get a new random map as a collector would (this fixed
+action collides often, so resets are frequent). Prints the per-step cost ratio size 300 / 125
 (target <= 1.3: the per-step update is O(R^2), independent of M). Run: ``python benchmarks/env_throughput.py``.
 """
 
@@ -15,8 +17,8 @@ import torch
 from uav_torchrl.envs import UAVSearchTrackEnv
 
 
-def steps_per_second(num_envs: int, size: int, steps: int, reset: bool = True) -> float:
-    env = UAVSearchTrackEnv(num_envs=num_envs, size=size, seed=0)
+def steps_per_second(num_envs: int, size: int, steps: int, reset: bool = True, compile_fov: bool = False) -> float:
+    env = UAVSearchTrackEnv(num_envs=num_envs, size=size, seed=0, compile_fov=compile_fov)
     td = env.reset()
     td["action"] = torch.full((num_envs, 1), 0.1)
     action = td["action"].clone()
@@ -37,21 +39,29 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=200, help="timed steps per configuration")
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: torch default)")
+    parser.add_argument("--compile", action="store_true", help="also time env.compile_fov=true at 1024 worlds")
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, {args.steps} steps each")
-    print(f"{'num_envs':>9} {'size':>5} {'env-steps/s':>12} {'us/world-step':>14}")
+    print(f"{'num_envs':>9} {'size':>5} {'step':>12} {'step+reset':>12}   (env-steps/s)")
     rates: dict[tuple[int, int], float] = {}
     for n in (1, 16, 256, 1024):
         for size in (125, 300):
             steps = args.steps if n >= 16 else args.steps * 4
-            rates[n, size] = r = steps_per_second(n, size, steps)
-            print(f"{n:>9} {size:>5} {r:>12,.0f} {1e6 / r:>14.2f}")
-    print("\nper-step cost ratio size 300 / size 125 (target <= 1.3):")
+            rates[n, size] = r = steps_per_second(n, size, steps, reset=False)
+            with_reset = steps_per_second(n, size, steps)
+            print(f"{n:>9} {size:>5} {r:>12,.0f} {with_reset:>12,.0f}")
+    print("\nper-step cost ratio size 300 / size 125, env.step only (target <= 1.3):")
     for n in (1, 16, 256, 1024):
         print(f"  num_envs={n:<5} {rates[n, 125] / rates[n, 300]:.3f}")
     print(f"\nnum_envs=1024 size=125: {rates[1024, 125]:,.0f} env-steps/s (target >= 100,000)")
+    if args.compile:
+        print("\ncompile_fov=true (torch.compile of the FOV kernel), num_envs=1024:")
+        for size in (125, 300):
+            eager = steps_per_second(1024, size, args.steps, reset=False)
+            comp = steps_per_second(1024, size, args.steps, reset=False, compile_fov=True)
+            print(f"  size={size}: eager {eager:,.0f}  compiled {comp:,.0f} env-steps/s  ratio {comp / eager:.2f}")
 
 
 if __name__ == "__main__":

@@ -316,3 +316,16 @@ def test_step_output_is_not_mutated_later():
     env.step(act(first.clone(), 0.3, 0.3))
     env.reset(TensorDict({"_reset": torch.tensor([[True], [True]])}, batch_size=[2]))
     assert (first.exclude("action") == snap.exclude("action")).all()
+
+
+@pytest.mark.slow
+def test_compiled_fov_kernel_matches_eager():
+    def roll(compile_fov):
+        env = UAVSearchTrackEnv(num_envs=256, seed=3, compile_fov=compile_fov, max_steps=40)
+        torch.manual_seed(0)
+        return env.rollout(40, break_when_any_done=False)
+
+    a, b = roll(False), roll(True)
+    assert torch.equal(a["next", "coverage"], b["next", "coverage"])
+    assert torch.equal(a["next", "observation"], b["next", "observation"])
+    assert torch.allclose(a["next", "entropy"], b["next", "entropy"], atol=1e-9)

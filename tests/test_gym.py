@@ -59,5 +59,6 @@ def test_torchrl_gymenv_wraps_it():
 
     env = GymEnv("UAVSearchTrack-v0")
     check_env_specs(env)
-    td = env.rollout(10)
-    assert td["next", "observation"].shape == (10, 6)
+    td = env.rollout(40, break_when_any_done=False)  # random actions: collisions auto-reset
+    assert td["next", "observation"].shape == (40, 6)
+    assert td["next", "uav_history"].shape == (40, 100, 2)

@@ -13,6 +13,8 @@ log(1e-6)/log(1 - alpha) steps, about 900 steps at alpha = 0.015) to keep float6
 
 from __future__ import annotations
 
+import math
+
 import torch
 
 _RENORMALISE_BELOW = 1e-6
@@ -50,7 +52,9 @@ class InformationDensityMap:
         self.q[idx] = 1.0
         self.q[idx, p : p + m, p : p + m] = 1.0 / self.area
         self.scale[idx] = 1.0
-        self._resum(idx)
+        # uniform map: the sums in closed form (H_0 = log A) rather than an O(M^2) pass
+        self.s1[idx] = 1.0
+        self.s2[idx] = -math.log(self.area)
 
     def _resum(self, idx: torch.Tensor) -> None:
         inner = self.inner()[idx]

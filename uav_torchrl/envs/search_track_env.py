@@ -25,7 +25,7 @@ from .fov import FovKernel
 from .geometry import place_separated_centres, random_star_polygons, rasterise_polygons
 
 REWARD_TERMS = ("search", "tracking", "loss", "collision")
-_START_CANDIDATES = 64  # candidate start positions drawn per world and round
+_START_CANDIDATES = 16  # candidate start positions drawn per world and round
 _PLACEMENT_ROUNDS = 20  # whole-layout redraws before a world is declared impossible
 
 
