@@ -1,0 +1,48 @@
+"""TorchRL transforms that turn the env's raw keys into the policy state (Sec 3.1)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from torchrl.envs.transforms import Compose
+
+from uav_torchrl.envs import EnvConfig
+
+from .state import DynamicWindowAverage, PolicyObservation, TrajectoryCentering, window_sizes
+
+STATE_DEFAULTS: dict[str, Any] = {"w0": 1, "d": 4, "u": 3, "num_windows": 12, "normalise": True}
+
+
+def make_state_transforms(env_config: EnvConfig, state: Mapping[str, Any] | None = None) -> Compose:
+    """Centring -> dynamic windows -> policy state, from ``conf/state`` keys (see ``STATE_DEFAULTS``).
+
+    With ``normalise`` (default) ranges are divided by R and window means by v * history_length so
+    every state entry is O(1); bearings stay in radians (the prior policy reads them unscaled).
+    """
+    cfg = dict(STATE_DEFAULTS)
+    for key, val in (state or {}).items():
+        if key not in STATE_DEFAULTS:
+            raise ValueError(f"state.{key}={val!r}: unknown state-extraction key")
+        cfg[key] = val
+    norm = cfg["normalise"]
+    if not isinstance(norm, bool):
+        raise ValueError(f"state.normalise={norm!r}: must be true or false")
+    windows = DynamicWindowAverage(cfg["w0"], cfg["d"], cfg["u"], cfg["num_windows"])
+    history_scale = 1.0 / (env_config.uav_speed * env_config.dt * env_config.history_length) if norm else 1.0
+    rho_scale = 1.0 / env_config.fov_radius if norm else 1.0
+    return Compose(
+        TrajectoryCentering(),
+        windows,
+        PolicyObservation(cfg["num_windows"], history_scale=history_scale, rho_scale=rho_scale),
+    )
+
+
+__all__ = [
+    "STATE_DEFAULTS",
+    "DynamicWindowAverage",
+    "PolicyObservation",
+    "TrajectoryCentering",
+    "make_state_transforms",
+    "window_sizes",
+]

@@ -1,0 +1,156 @@
+"""State extraction of Sec 3.1 as TorchRL transforms: trajectory centring, dynamic-window averaging,
+and assembly of the policy state s_t = [h_s, L~o, L~g] (plus visibility flags).
+
+All three are stateless functions of the current TensorDict (the env keeps ``uav_history``), so
+batched worlds and partial resets need no bookkeeping here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.data import Composite, Unbounded
+from torchrl.envs.transforms import Transform
+
+
+def _positive_int(key: str, value: object, minimum: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ValueError(f"state.{key}={value!r}: must be an integer >= {minimum}")
+    return value
+
+
+class _StatelessTransform(Transform):
+    """A transform computed from the current TensorDict alone: applied on step and on reset."""
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        return self._call(tensordict_reset)
+
+
+class TrajectoryCentering(_StatelessTransform):
+    """p_center(j) = p_j - p_t: the UAV history [..., H, 2] (oldest first) relative to the newest point."""
+
+    def __init__(self, in_key: str = "uav_history", out_key: str = "uav_history_centred") -> None:
+        super().__init__(in_keys=[in_key], out_keys=[out_key])
+
+    def _apply_transform(self, history: torch.Tensor) -> torch.Tensor:
+        return history - history[..., -1:, :]
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        src = observation_spec[self.in_keys[0]]
+        observation_spec[self.out_keys[0]] = Unbounded(shape=src.shape, dtype=src.dtype, device=src.device)
+        return observation_spec
+
+
+def window_sizes(w0: int, d: int, u: int, num_windows: int) -> list[int]:
+    """W(i) = w0 + d * floor(i / u), i = 0 .. num_windows - 1 (Sec 3.1, window function)."""
+    return [w0 + d * (i // u) for i in range(num_windows)]
+
+
+class DynamicWindowAverage(_StatelessTransform):
+    """h_s^i = mean of window i of the centred history, windows tiling it from the newest point back.
+
+    Window i (0 = newest) spans W(i) = w0 + d * floor(i / u) points; the output is
+    [..., num_windows * 2] ordered (x_0, y_0, x_1, y_1, ...). The history must hold at least
+    sum_i W(i) points (the env repeats the start position before the episode start).
+    """
+
+    def __init__(
+        self,
+        w0: int = 1,
+        d: int = 4,
+        u: int = 3,
+        num_windows: int = 12,
+        in_key: str = "uav_history_centred",
+        out_key: str = "h_s",
+    ) -> None:
+        self.w0 = _positive_int("w0", w0)
+        self.d = _positive_int("d", d, minimum=0)
+        self.u = _positive_int("u", u)
+        self.num_windows = _positive_int("num_windows", num_windows)
+        self.sizes = window_sizes(self.w0, self.d, self.u, self.num_windows)
+        super().__init__(in_keys=[in_key], out_keys=[out_key])
+        self._weights: torch.Tensor | None = None
+
+    def weights(self, history_length: int, dtype: torch.dtype, device: torch.device) -> torch.Tensor:
+        """[num_windows, history_length] averaging matrix (row i: 1 / W(i) on window i's points)."""
+        need = sum(self.sizes)
+        if need > history_length:
+            raise ValueError(
+                f"state.num_windows={self.num_windows}: windows {self.sizes} need {need} history points, "
+                f"the history holds {history_length}"
+            )
+        w = self._weights
+        if w is None or w.shape[1] != history_length or w.dtype != dtype or w.device != device:
+            w = torch.zeros((self.num_windows, history_length), dtype=dtype, device=device)
+            end = history_length  # exclusive index of the newest point not yet used
+            for i, size in enumerate(self.sizes):
+                w[i, end - size : end] = 1.0 / size
+                end -= size
+            self._weights = w
+        return w
+
+    def _apply_transform(self, centred: torch.Tensor) -> torch.Tensor:
+        w = self.weights(centred.shape[-2], centred.dtype, centred.device)
+        return torch.einsum("ih,...hc->...ic", w, centred).flatten(-2)
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        src = observation_spec[self.in_keys[0]]
+        self.weights(src.shape[-2], src.dtype, src.device)  # validates the history length now
+        shape = (*src.shape[:-2], 2 * self.num_windows)
+        observation_spec[self.out_keys[0]] = Unbounded(shape=shape, dtype=src.dtype, device=src.device)
+        return observation_spec
+
+
+class PolicyObservation(_StatelessTransform):
+    """s_t = [h_s * history_scale, rho_o * rho_scale, phi_o, rho_g * rho_scale, phi_g, obstacle_visible,
+    target_visible] (Sec 3.1), written to ``out_key``. ``feature_names`` names every column, the
+    names a symbolic prior policy may use."""
+
+    def __init__(
+        self,
+        num_windows: int,
+        history_scale: float = 1.0,
+        rho_scale: float = 1.0,
+        in_keys: Sequence[str] = ("h_s", "obstacle_obs", "target_obs", "obstacle_visible", "target_visible"),
+        out_key: str = "policy_observation",
+    ) -> None:
+        for key, val in (("history_scale", history_scale), ("rho_scale", rho_scale)):
+            if not isinstance(val, (int, float)) or isinstance(val, bool) or not val > 0:
+                raise ValueError(f"state.{key}={val!r}: must be a positive number")
+        self.num_windows = _positive_int("num_windows", num_windows)
+        self.history_scale, self.rho_scale = float(history_scale), float(rho_scale)
+        super().__init__(in_keys=list(in_keys), out_keys=[out_key])
+
+    @property
+    def feature_names(self) -> list[str]:
+        hist = [f"h_{i}_{c}" for i in range(self.num_windows) for c in "xy"]
+        return hist + ["rho_o", "phi_o", "rho_g", "phi_g", "obstacle_visible", "target_visible"]
+
+    def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
+        h_key, o_key, g_key, ov_key, tv_key = self.in_keys
+        obst, tgt = next_tensordict.get(o_key), next_tensordict.get(g_key)
+        rho_scale = torch.tensor([self.rho_scale, 1.0], dtype=obst.dtype, device=obst.device)
+        state = torch.cat(
+            (
+                next_tensordict.get(h_key) * self.history_scale,
+                obst * rho_scale,
+                tgt * rho_scale,
+                next_tensordict.get(ov_key).to(obst.dtype),
+                next_tensordict.get(tv_key).to(obst.dtype),
+            ),
+            dim=-1,
+        )
+        next_tensordict.set(self.out_keys[0], state)
+        return next_tensordict
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        """Same as on env outputs, so the transform also works in a module or a replay buffer."""
+        return self._call(tensordict)
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        ref = observation_spec[self.in_keys[1]]
+        shape = (*ref.shape[:-1], len(self.feature_names))
+        observation_spec[self.out_keys[0]] = Unbounded(shape=shape, dtype=ref.dtype, device=ref.device)
+        return observation_spec
