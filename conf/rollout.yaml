@@ -5,9 +5,9 @@ defaults:
   - _self_
 num_envs: 16            # worlds stepped together; one episode each
 seed: 0
-policy: prior           # prior (omega = phi_g - k_p phi_o, Sec 4.1) | straight (omega = 0)
+policy: prior           # prior (omega = phi_g - k_p phi_o, Sec 4.1) | cpp | random_walk | straight
 k_p: 10.0               # Table 1 avoidance coefficient of the prior policy
-picture: true           # save outputs/.../episode.png of world 0
+picture: true           # save outputs/.../episode_0.png of world 0
 hydra:
   run:
     dir: outputs/rollout/${now:%Y-%m-%d_%H-%M-%S}

@@ -79,8 +79,18 @@ def test_policy_observation_layout_and_names():
     )
     out = t._call(td)["policy_observation"][0]
     assert torch.allclose(out, torch.tensor([1.0, 2.0, 3.0, 4.0, 0.5, 0.2, 1.0, -0.3, 1.0, 0.0]))
-    assert t.feature_names == ["h_0_x", "h_0_y", "h_1_x", "h_1_y", "rho_o", "phi_o", "rho_g", "phi_g",
-                               "obstacle_visible", "target_visible"]
+    assert t.feature_names == [
+        "h_0_x",
+        "h_0_y",
+        "h_1_x",
+        "h_1_y",
+        "rho_o",
+        "phi_o",
+        "rho_g",
+        "phi_g",
+        "obstacle_visible",
+        "target_visible",
+    ]
 
 
 @pytest.mark.parametrize("num_envs", [1, 16])
@@ -116,7 +126,7 @@ def test_bad_window_parameters_are_named(kw, key):
 def test_windows_longer_than_history_are_refused():
     env = UAVSearchTrackEnv(num_envs=1, seed=0)
     with pytest.raises(ValueError, match="state.num_windows=13"):
-        TransformedEnv(env, make_state_transforms(env.config, {"num_windows": 13})).observation_spec
+        _ = TransformedEnv(env, make_state_transforms(env.config, {"num_windows": 13})).observation_spec
 
 
 def test_unknown_state_key():

@@ -11,69 +11,32 @@ from pathlib import Path
 from typing import Any
 
 import hydra
-import torch
 from omegaconf import DictConfig, OmegaConf
-from tensordict.nn import TensorDictModule
+from tensordict.nn import TensorDictModuleBase
 
-from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import UAVSearchTrackEnv
-from uav_torchrl.viz import save_episode_picture
+from uav_torchrl.experiments.episodes import run_batch
+from uav_torchrl.policies import make_policy
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
-POLICIES = ("prior", "straight")
 
 
-def make_policy(name: str, k_p: float, env: UAVSearchTrackEnv) -> TensorDictModule:
-    """The rollout policy named ``name`` (``prior`` or ``straight``)."""
-    cfg = env.config
-    dim = env.action_spec.shape[-1]
-    if name == "prior":
-        return PriorPolicy(k_p=k_p, omega_max=cfg.omega_max, action_dim=dim)
-    if name == "straight":
-        return PriorPolicy(k_p=0.0, omega_max=0.0, action_dim=dim)  # omega clipped to 0
-    raise ValueError(f"policy={name!r}: unknown policy, expected one of {POLICIES}")
-
-
-@torch.no_grad()
-def run_episodes(env: UAVSearchTrackEnv, policy: TensorDictModule, picture: Path | None = None) -> dict[str, Any]:
-    """One episode per world (worlds that finish early are masked out); returns mean metrics."""
-    n, t_max = env.num_envs, env.config.max_steps
-    td = env.reset()
-    alive = torch.ones(n, dtype=torch.bool)
-    ret = torch.zeros(n)
-    tracking = torch.zeros(n)
-    seen = torch.zeros(n, dtype=torch.bool) | td["target_visible"].squeeze(1)
-    collided = torch.zeros(n, dtype=torch.bool)
-    coverage = torch.zeros(n)
-    length = torch.zeros(n)
+def run_episodes(
+    env: UAVSearchTrackEnv, policy: TensorDictModuleBase, picture_dir: Path | None = None
+) -> dict[str, Any]:
+    """One episode per world; returns mean metrics (and world 0's picture ``picture_dir/episode_0.png``)."""
     start = time.perf_counter()
-    for _ in range(t_max):
-        nxt = env.step(policy(td))["next"]
-        a = alive.float()
-        ret += a * nxt["reward"].squeeze(1)
-        vis = nxt["target_visible"].squeeze(1)
-        tracking += a * vis.float()
-        seen |= alive & vis
-        collided |= alive & nxt["terminated"].squeeze(1)
-        coverage = torch.where(alive, nxt["coverage"].squeeze(1), coverage)
-        length += a
-        done = nxt["done"].squeeze(1)
-        if picture is not None and bool(alive[0] & done[0]):
-            save_episode_picture(env, picture, 0)
-        alive &= ~done
-        td = nxt
-        if not alive.any():
-            break
+    m = run_batch(env, policy, picture_dir=picture_dir, pictures=1)
     elapsed = time.perf_counter() - start
     return {
-        "episodes": n,
-        "mean_reward": ret.mean().item(),
-        "collision_rate": collided.float().mean().item(),
-        "search_success": seen.float().mean().item(),
-        "tracking_steps": tracking.mean().item(),
-        "coverage": coverage.mean().item(),
-        "episode_length": length.mean().item(),
-        "env_steps_per_s": float(length.sum().item() / max(elapsed, 1e-9)),
+        "episodes": env.num_envs,
+        "mean_reward": m["reward"].mean().item(),
+        "collision_rate": m["collision"].mean().item(),
+        "search_success": m["search_success"].mean().item(),
+        "tracking_steps": m["tracking_steps"].mean().item(),
+        "coverage": m["coverage"].mean().item(),
+        "episode_length": m["length"].mean().item(),
+        "env_steps_per_s": float(m["length"].sum().item() / max(elapsed, 1e-9)),
     }
 
 
@@ -82,13 +45,13 @@ def main(cfg: DictConfig) -> dict[str, Any]:
     """Hydra entry point: build env and policy from ``cfg``, run, print and save ``metrics.json``."""
     out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
     env = UAVSearchTrackEnv(cfg.env, num_envs=int(cfg.num_envs), seed=int(cfg.seed))
-    policy = make_policy(str(cfg.policy), float(cfg.k_p), env)
-    metrics = run_episodes(env, policy, out / "episode.png" if cfg.picture else None)
+    policy = make_policy(str(cfg.policy), env.config, k_p=float(cfg.k_p), seed=int(cfg.seed))
+    metrics = run_episodes(env, policy, out if cfg.picture else None)
     print(f"policy={cfg.policy} size={env.config.size} worlds={cfg.num_envs}")
     for key, val in metrics.items():
         print(f"  {key:16s} {val:12.3f}")
     (out / "metrics.json").write_text(json.dumps({"config": OmegaConf.to_container(cfg), "metrics": metrics}, indent=2))
-    print(f"wrote {out}/metrics.json" + (" and episode.png" if cfg.picture else ""))
+    print(f"wrote {out}/metrics.json" + (" and episode_0.png" if cfg.picture else ""))
     return metrics
 
 

@@ -1,5 +1,13 @@
-"""Hand-written policies: the paper's prior policy (and, later, the search baselines)."""
+"""Hand-written policies: the paper's prior policy and the search baselines of Sec 4.3."""
 
 from .prior import OBSERVATION_SYMBOLS, PriorPolicy, prior_expression
+from .search import CoveragePathPlanner, RandomWalk, coverage_waypoints
 
-__all__ = ["OBSERVATION_SYMBOLS", "PriorPolicy", "prior_expression"]
+__all__ = [
+    "OBSERVATION_SYMBOLS",
+    "CoveragePathPlanner",
+    "PriorPolicy",
+    "RandomWalk",
+    "coverage_waypoints",
+    "prior_expression",
+]

@@ -1,0 +1,19 @@
+# Evaluate a policy on a fixed, seeded suite of worlds:
+#   python -m uav_torchrl.evaluate policy=cpp episodes=100 env.size=150
+defaults:
+  - env: default
+  - _self_
+policy: prior           # prior | cpp | random_walk | straight
+episodes: 100           # episodes (one world each) in the suite
+batch_size: 128         # worlds stepped together; the suite does not depend on it
+suite_seed: 1000        # seeds the suite: every policy sees the same maps, starts and target paths
+relocalise_window: 20   # a loss counts as re-localised if the target is seen again within this many steps
+k_p: 10.0               # prior policy's avoidance coefficient (Table 1)
+pictures: 3             # episode pictures of the first worlds
+progress: true          # tqdm progress bar
+hydra:
+  run:
+    dir: outputs/evaluate/${policy}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: multirun/evaluate/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}

@@ -1,0 +1,71 @@
+"""Search baselines (Sec 4.3): coverage planner and random walk."""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from conftest import empty_env
+
+from uav_torchrl.baselines import CoveragePathPlanner, RandomWalk, coverage_waypoints
+from uav_torchrl.envs import UAVSearchTrackEnv
+from uav_torchrl.experiments.episodes import run_batch
+
+
+def test_waypoints_sweep_every_sub_region_inside_the_map():
+    wp = coverage_waypoints(125, 12.0, regions_per_side=2)
+    assert bool(((wp >= 0) & (wp <= 124)).all())
+    # lanes of each region are at most 2 R (1 - overlap) apart and reach within R of every border
+    xs = sorted(set(round(x, 3) for x in wp[:, 0].tolist()))
+    assert xs[0] <= 12 and xs[-1] >= 124 - 12
+    assert max(b - a for a, b in zip(xs[:-1], xs[1:], strict=True)) <= 2 * 12
+
+
+def test_coverage_planner_covers_an_empty_map():
+    env = UAVSearchTrackEnv(num_envs=16, seed=0, num_obstacles=0, num_occlusions=0)
+    m = run_batch(env, CoveragePathPlanner(env.config, track_target=False))
+    assert float(m["coverage"].min()) >= 0.95  # within T = 500 steps, every world
+    assert float(m["collision"].sum()) == 0
+
+
+def test_coverage_planner_follows_a_visible_target():
+    env = empty_env(target_speed=0.0, target_controls=[[0.0, 0.0]])
+    env.reset()
+    td = env.place(
+        uav_position=torch.tensor([[60.0, 60.0]]),
+        uav_heading=torch.tensor([0.0]),
+        target_position=torch.tensor([[60.0, 68.0]]),
+    )
+    pol = CoveragePathPlanner(env.config)
+    td = pol(td)
+    assert float(td["action"]) > 0.9  # target at +90 deg: full left turn
+    tracked = 0
+    for _ in range(60):
+        td = env.step(pol(td))["next"]
+        tracked += int(td["target_visible"])
+    assert tracked >= 55
+
+
+def test_random_walk_flies_straight_and_turns_at_obstacles():
+    env = empty_env()
+    env.reset()
+    td = env.place(uav_position=torch.tensor([[60.0, 60.0]]), uav_heading=torch.tensor([0.0]))
+    pol = RandomWalk(env.config, seed=0)
+    for _ in range(10):  # 30 cells of straight flight east, no obstacle within 7.5 cells
+        td = pol(td)
+        assert float(td["action"]) == 0.0
+        td = env.step(td)["next"]
+    heading_before = float(td["uav_heading"])
+    for _ in range(15):  # the east border comes into range: it turns away and survives
+        td = env.step(pol(td))["next"]
+        assert not bool(td["terminated"])
+    assert abs(math.remainder(float(td["uav_heading"]) - heading_before, 2 * math.pi)) > math.pi / 2 - 1e-3
+
+
+def test_random_walk_is_seeded():
+    def run(seed):
+        env = UAVSearchTrackEnv(num_envs=8, seed=1, max_steps=120)
+        return run_batch(env, RandomWalk(env.config, seed=seed))["coverage"]
+
+    assert torch.equal(run(3), run(3))
+    assert not torch.equal(run(3), run(4))

@@ -1,0 +1,177 @@
+"""Evaluation harness: statistics, metric bookkeeping, fixed suites, outputs and bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+
+import pytest
+import torch
+from tensordict import TensorDict
+
+from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
+from uav_torchrl.evaluate import evaluate_policy, write_results
+from uav_torchrl.experiments.episodes import run_batch
+from uav_torchrl.experiments.stats import mean_ci, proportion_ci
+from uav_torchrl.policies import make_policy
+
+
+def test_wilson_interval_by_hand():
+    ci = proportion_ci(5, 10)  # centre 0.5, half-width 1.96 sqrt(0.025 + 0.009604) / 1.38416
+    assert ci["mean"] == 0.5
+    assert ci["ci_low"] == pytest.approx(0.2366, abs=1e-4) and ci["ci_high"] == pytest.approx(0.7634, abs=1e-4)
+    zero = proportion_ci(0, 20)
+    assert zero["ci_low"] == pytest.approx(0.0, abs=1e-12) and 0.15 < zero["ci_high"] < 0.17
+
+
+def test_mean_interval_by_hand_and_nan_dropped():
+    ci = mean_ci(torch.tensor([1.0, 2.0, 3.0, 4.0, float("nan")]))
+    half = 1.959963984540054 * math.sqrt(5 / 3) / 2  # s = sqrt(5/3), n = 4
+    assert ci["n"] == 4 and ci["mean"] == 2.5
+    assert ci["ci_high"] - 2.5 == pytest.approx(half)
+
+
+class ScriptedEnv:
+    """Duck-typed env whose target visibility follows a script (one column per world)."""
+
+    def __init__(self, visible: list[list[int]], terminated_at: list[int | None]):
+        self.vis = torch.tensor(visible, dtype=torch.bool)  # [T + 1, n], row 0 = reset
+        self.num_envs = self.vis.shape[1]
+        self.config = EnvConfig(max_steps=self.vis.shape[0] - 1)
+        self.term = terminated_at
+        self.t = 0
+
+    def _td(self):
+        n, t = self.num_envs, self.t
+        term = torch.tensor([[x is not None and t >= x] for x in self.term])
+        trunc = torch.full((n, 1), t >= self.config.max_steps)
+        return TensorDict(
+            {
+                "target_visible": self.vis[t][:, None],
+                "step_count": torch.full((n, 1), t),
+                "reward": torch.ones(n, 1),
+                "coverage": torch.full((n, 1), t / 100),
+                "terminated": term,
+                "done": term | trunc,
+            },
+            batch_size=[n],
+        )
+
+    def reset(self):
+        self.t = 0
+        return self._td()
+
+    def step(self, td):
+        self.t += 1
+        return TensorDict({"next": self._td()}, batch_size=[self.num_envs])
+
+
+def test_loss_and_relocalisation_counting_on_scripted_visibility():
+    # window 3. world 0: seen at reset, lost at 2, back at 4 (2 steps: relocalised), lost at 6, never back
+    # world 1: never seen. world 2: first seen at 3, lost at 5, back at 9 (4 steps > 3: failed),
+    #          lost again at 10 with the episode ending at 10: undecidable, not counted
+    script = [  # t:  w0 w1 w2
+        [1, 0, 0],  # 0
+        [1, 0, 0],  # 1
+        [0, 0, 0],  # 2
+        [0, 0, 1],  # 3
+        [1, 0, 1],  # 4
+        [1, 0, 0],  # 5
+        [0, 0, 0],  # 6
+        [0, 0, 0],  # 7
+        [0, 0, 0],  # 8
+        [0, 0, 1],  # 9
+        [0, 0, 0],  # 10
+    ]
+    m = run_batch(ScriptedEnv(script, [None, None, None]), lambda td: td, relocalise_window=3)
+    assert m["losses"].tolist() == [2.0, 0.0, 1.0]
+    assert m["relocalised"].tolist() == [1.0, 0.0, 0.0]
+    assert m["search_success"].tolist() == [1.0, 0.0, 1.0]
+    assert m["first_detection"][0] == 0 and m["first_detection"][2] == 3 and m["first_detection"][1].isnan()
+    assert m["tracking_steps"].tolist() == [3.0, 0.0, 3.0]  # steps 1..10 only: the reset is not a step
+    assert m["length"].tolist() == [10.0, 10.0, 10.0]
+
+
+def test_finished_worlds_are_masked():
+    script = [[1, 1]] + [[0, 1]] * 6
+    m = run_batch(ScriptedEnv(script, [2, None]), lambda td: td)
+    assert m["length"].tolist() == [2.0, 6.0]
+    assert m["collision"].tolist() == [1.0, 0.0]
+    assert m["reward"].tolist() == [2.0, 6.0]
+    assert m["coverage"].tolist() == pytest.approx([0.02, 0.06])
+
+
+def test_suite_is_the_same_for_every_policy():
+    cfg = EnvConfig(max_steps=60)
+
+    def target_paths(name):
+        env = UAVSearchTrackEnv(cfg, num_envs=6, seed=77)
+        pol = make_policy(name, cfg)
+        td = env.reset()
+        paths = [td["target_position"]]
+        for _ in range(60):
+            td = env.step(pol(td))["next"]
+            paths.append(td["target_position"])
+        return torch.stack(paths)
+
+    assert torch.equal(target_paths("prior"), target_paths("cpp"))
+    assert torch.equal(target_paths("prior"), target_paths("random_walk"))
+
+
+def test_evaluate_policy_batches_and_outputs(tmp_path):
+    cfg = EnvConfig(max_steps=50, size=80)
+    summary, data = evaluate_policy("prior", cfg, episodes=5, batch_size=2, suite_seed=3)
+    assert data["reward"].shape == (5,)
+    summary2, data2 = evaluate_policy("prior", cfg, episodes=5, batch_size=2, suite_seed=3)
+    assert torch.equal(data["reward"], data2["reward"])
+    write_results(tmp_path, "prior", {"episodes": 5}, summary, data)
+    saved = json.loads((tmp_path / "metrics.json").read_text())
+    assert set(saved["metrics"]) >= {"coverage", "collision_rate", "relocalisation_rate", "tracking_steps"}
+    lines = (tmp_path / "episodes.csv").read_text().splitlines()
+    assert len(lines) == 6 and lines[0].startswith("episode,reward")
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+@pytest.mark.parametrize(
+    "kw,msg",
+    [
+        ({"episodes": 0}, "episodes=0"),
+        ({"batch_size": -1}, "batch_size=-1"),
+        ({"policy_name": "teleport"}, "policy='teleport'"),
+    ],
+)
+def test_bad_input_is_named(kw, msg):
+    args = {"policy_name": "prior", "env_config": EnvConfig(), **kw}
+    with pytest.raises(ValueError, match=msg):
+        evaluate_policy(**args)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("policy", ["cpp", "random_walk", "prior"])
+def test_evaluate_entry_point(tmp_path, policy):
+    cmd = [
+        sys.executable,
+        "-m",
+        "uav_torchrl.evaluate",
+        f"policy={policy}",
+        "episodes=8",
+        "env.max_steps=100",
+        f"hydra.run.dir={tmp_path}",
+    ]
+    out = subprocess.run(
+        cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300, env=dict(os.environ, MPLBACKEND="Agg")
+    )
+    assert out.returncode == 0, out.stderr
+    assert "collision_rate" in out.stdout and "95% CI" in out.stdout
+    assert (tmp_path / "metrics.json").exists() and (tmp_path / "episode_0.png").exists()
+
+
+@pytest.mark.slow
+def test_evaluate_entry_point_rejects_bad_episodes(tmp_path):
+    cmd = [sys.executable, "-m", "uav_torchrl.evaluate", "episodes=0", f"hydra.run.dir={tmp_path}"]
+    out = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert out.returncode != 0 and "episodes=0" in out.stderr
+    assert not (tmp_path / "metrics.json").exists()

@@ -1,0 +1,175 @@
+"""Search baselines of Sec 4.3 as TensorDict policies: coverage path planning and random walk [34].
+
+Both read the env's own keys (``uav_position``, ``uav_heading``, ``step_count`` and the sensed
+``obstacle_obs``/``target_obs``), keep per-world state (re-initialised where ``step_count == 0``) and
+write ``action`` (heading rate, plus a zero acceleration when the env has one).
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+
+from uav_torchrl.envs import EnvConfig, wrap_angle
+
+
+def _obstacle_ahead(td: TensorDictBase, avoid_range: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """(ahead [n], bearing [n]): an obstacle within ``avoid_range`` in the front half-plane."""
+    rho, phi = td["obstacle_obs"][:, 0], td["obstacle_obs"][:, 1]
+    ahead = td["obstacle_visible"][:, 0] & (rho < avoid_range) & (phi.abs() < math.pi / 2)
+    return ahead, phi
+
+
+class _SearchPolicy(TensorDictModuleBase):
+    in_keys = [
+        "uav_position",
+        "uav_heading",
+        "step_count",
+        "obstacle_obs",
+        "obstacle_visible",
+        "target_obs",
+        "target_visible",
+    ]
+    out_keys = ["action"]
+
+    def __init__(self, env_config: EnvConfig, avoid_range: float | None = None, heading_gain: float = 2.0) -> None:
+        super().__init__()
+        self.cfg = env_config
+        self.omega_max = float(env_config.omega_max)
+        self.avoid_range = float(avoid_range if avoid_range is not None else 2.5 * env_config.uav_speed)
+        self.heading_gain = float(heading_gain)
+        self.action_dim = 2 if env_config.action_accel else 1
+
+    def _steer(self, err: torch.Tensor) -> torch.Tensor:
+        return (self.heading_gain * err).clamp(-self.omega_max, self.omega_max)
+
+    def _steer_around(self, td: TensorDictBase, goal_err: torch.Tensor, goal_dist: torch.Tensor) -> torch.Tensor:
+        """Heading rate towards a goal bearing (relative to the heading) with reactive avoidance: a
+        near obstacle in front makes a full-rate turn away from its side; a near obstacle beside the
+        UAV with the goal behind it is followed along its tangent (Bug-style) instead of cut through."""
+        rho, phi = td["obstacle_obs"][:, 0], td["obstacle_obs"][:, 1]
+        near = td["obstacle_visible"][:, 0] & (rho < self.avoid_range)
+        ahead = phi.abs() < math.pi / 2
+        behind_it = (wrap_angle(goal_err - phi).abs() < math.pi / 4) & (goal_dist > rho)
+        left, right = wrap_angle(phi + math.pi / 2), wrap_angle(phi - math.pi / 2)
+        tangent = torch.where(left.abs() <= right.abs(), left, right)  # the smaller turn: no flipping
+        omega = self._steer(torch.where(near & behind_it, tangent, goal_err))
+        away = torch.where(phi >= 0, -self.omega_max, self.omega_max)
+        return torch.where(near & ahead, torch.ones_like(omega) * away, omega)
+
+    def _write(self, td: TensorDictBase, omega: torch.Tensor) -> TensorDictBase:
+        action = omega[:, None]
+        if self.action_dim == 2:
+            action = torch.cat((action, torch.zeros_like(action)), dim=1)
+        td.set("action", action)
+        return td
+
+
+def coverage_waypoints(size: int, fov_radius: float, regions_per_side: int = 2, overlap: float = 0.1) -> torch.Tensor:
+    """Boustrophedon waypoints [K, 2]: the map is split into ``regions_per_side`` x ``regions_per_side``
+    sub-regions visited in a serpentine; each is swept by back-and-forth lanes along y spaced
+    2R (1 - overlap) apart and R (1 - 2 overlap) from the region border, so an empty map is covered."""
+    edges = torch.linspace(0.0, size - 1.0, regions_per_side + 1)
+    margin = fov_radius * (1 - 2 * overlap)
+    spacing = 2 * fov_radius * (1 - overlap)
+    points: list[tuple[float, float]] = []
+    for row in range(regions_per_side):
+        cols = range(regions_per_side) if row % 2 == 0 else reversed(range(regions_per_side))
+        for col in cols:
+            x0, x1 = float(edges[col]) + margin, float(edges[col + 1]) - margin
+            y0, y1 = float(edges[row]) + margin, float(edges[row + 1]) - margin
+            lanes = max(2, math.ceil((x1 - x0) / spacing) + 1)
+            xs = torch.linspace(x0, x1, lanes).tolist()
+            if col % 2 == 1 and row % 2 == 0 or col % 2 == 0 and row % 2 == 1:
+                xs = xs[::-1]  # continue from the side nearest to the previous region
+            for k, x in enumerate(xs):
+                ys = (y0, y1) if k % 2 == 0 else (y1, y0)
+                points += [(x, ys[0]), (x, ys[1])]
+    return torch.tensor(points)
+
+
+class CoveragePathPlanner(_SearchPolicy):
+    """Coverage path planning (Sec 4.3, [6]): back-and-forth sweeps of sub-regions with reactive
+    obstacle avoidance; follows the target while it is seen (``track_target``) and resumes the sweep
+    at the current waypoint when it is lost. A waypoint not reached in time (e.g. inside an obstacle)
+    is skipped; after the last waypoint the sweep starts over."""
+
+    def __init__(
+        self, env_config: EnvConfig, regions_per_side: int = 2, track_target: bool = True, **kw: float
+    ) -> None:
+        super().__init__(env_config, **kw)
+        if isinstance(regions_per_side, bool) or not isinstance(regions_per_side, int) or regions_per_side < 1:
+            raise ValueError(f"regions_per_side={regions_per_side!r}: must be a positive integer")
+        self.track_target = track_target
+        self.register_buffer("waypoints", coverage_waypoints(env_config.size, env_config.fov_radius, regions_per_side))
+        self._wp: torch.Tensor | None = None
+        self._deadline: torch.Tensor | None = None
+
+    def _set_deadline(self, pos: torch.Tensor, which: torch.Tensor) -> None:
+        assert self._wp is not None and self._deadline is not None
+        dist = (self.waypoints[self._wp[which]] - pos[which]).norm(dim=1)
+        self._deadline[which] = (1.5 * dist / self.cfg.uav_speed).ceil().long() + 15
+
+    def forward(self, td: TensorDictBase) -> TensorDictBase:
+        pos, heading = td["uav_position"], td["uav_heading"][:, 0]
+        n = pos.shape[0]
+        start = td["step_count"][:, 0] == 0
+        if self._wp is None or self._wp.shape[0] != n:
+            self._wp = torch.zeros(n, dtype=torch.long, device=pos.device)
+            self._deadline = torch.zeros(n, dtype=torch.long, device=pos.device)
+            start = torch.ones(n, dtype=torch.bool, device=pos.device)
+        assert self._deadline is not None
+        if start.any():  # begin at the nearest waypoint, then go round the cycle
+            d = torch.cdist(pos[start], self.waypoints)
+            self._wp[start] = d.argmin(dim=1)
+            self._set_deadline(pos, start)
+        k = len(self.waypoints)
+        target = self.waypoints[self._wp]
+        reached = (target - pos).norm(dim=1) < self.cfg.uav_speed
+        tracking = td["target_visible"][:, 0] & self.track_target
+        self._deadline -= (~tracking).long()
+        advance = reached | (self._deadline <= 0)
+        if advance.any():
+            self._wp[advance] = (self._wp[advance] + 1) % k
+            self._set_deadline(pos, advance)
+            target = self.waypoints[self._wp]
+        rel = target - pos
+        goal = wrap_angle(torch.atan2(rel[:, 1], rel[:, 0]) - heading)
+        goal = torch.where(tracking, td["target_obs"][:, 1], goal)
+        dist = torch.where(tracking, td["target_obs"][:, 0], rel.norm(dim=1))
+        return self._write(td, self._steer_around(td, goal, dist))
+
+
+class RandomWalk(_SearchPolicy):
+    """Random walk [34]: straight flight; when an obstacle is detected ahead, a random heading change
+    (|delta| ~ U(pi/2, pi), away from the obstacle's side) is flown at the maximum turn rate, then
+    straight flight again (a new change is drawn if an obstacle is still ahead).
+    Pure search by default; ``track_target=True`` follows a visible target like the planner."""
+
+    def __init__(self, env_config: EnvConfig, seed: int = 0, track_target: bool = False, **kw: float) -> None:
+        super().__init__(env_config, **kw)
+        self.track_target = track_target
+        self._generator = torch.Generator().manual_seed(int(seed))
+        self._turn: torch.Tensor | None = None
+
+    def forward(self, td: TensorDictBase) -> TensorDictBase:
+        n, dev = td.shape[0], td.device
+        start = td["step_count"][:, 0] == 0
+        if self._turn is None or self._turn.shape[0] != n:
+            self._turn = torch.zeros(n, device=dev)
+        self._turn[start] = 0.0
+        ahead, phi_o = _obstacle_ahead(td, self.avoid_range)
+        new_turn = ahead & (self._turn == 0)
+        mag = (math.pi / 2 + torch.rand(n, generator=self._generator) * (math.pi / 2)).to(dev)
+        away = torch.where(phi_o >= 0, -1.0, 1.0)  # turn away from the side the obstacle is on
+        self._turn = torch.where(new_turn, mag * away, self._turn)
+        omega = self._turn.clamp(-self.omega_max, self.omega_max)
+        self._turn = self._turn - omega
+        self._turn = torch.where(self._turn.abs() < 1e-6, torch.zeros_like(self._turn), self._turn)
+        if self.track_target:
+            follow = self._steer_around(td, td["target_obs"][:, 1], td["target_obs"][:, 0])
+            omega = torch.where(td["target_visible"][:, 0], follow, omega)
+        return self._write(td, omega)

@@ -1,0 +1,138 @@
+"""Evaluate a policy on a fixed, seeded suite of worlds with 95% confidence intervals (Sec 4.3).
+
+``python -m uav_torchrl.evaluate policy=prior|cpp|random_walk episodes=100 env.size=125`` writes
+``metrics.json``, ``episodes.csv`` and episode pictures to the Hydra output folder and prints a table.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import hydra
+import torch
+from omegaconf import DictConfig, OmegaConf
+from tqdm import tqdm
+
+from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
+from uav_torchrl.experiments.episodes import EPISODE_METRICS, run_batch
+from uav_torchrl.experiments.stats import mean_ci, proportion_ci
+from uav_torchrl.policies import make_policy
+
+CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
+
+
+def _positive(key: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+        raise ValueError(f"{key}={value!r}: must be a positive integer")
+    return value
+
+
+def evaluate_policy(
+    policy_name: str,
+    env_config: EnvConfig,
+    episodes: int = 100,
+    batch_size: int = 128,
+    suite_seed: int = 1000,
+    relocalise_window: int = 20,
+    k_p: float = 10.0,
+    picture_dir: Path | None = None,
+    pictures: int = 0,
+    progress: bool = False,
+) -> tuple[dict[str, dict[str, float]], dict[str, torch.Tensor]]:
+    """Run ``episodes`` episodes of ``policy_name``; returns (summary with 95% CIs, per-episode metrics).
+
+    The suite is batch ``b`` of ``batch_size`` worlds seeded ``suite_seed + b``: maps, starts and target
+    paths depend only on the seed (the env draws its random numbers in a fixed order), so policies
+    are compared on the same worlds.
+    """
+    episodes, batch_size = _positive("episodes", episodes), _positive("batch_size", batch_size)
+    make_policy(policy_name, env_config)  # unknown names fail before any work
+    per: dict[str, list[torch.Tensor]] = {k: [] for k in EPISODE_METRICS}
+    batches = math.ceil(episodes / batch_size)
+    bar = tqdm(total=batches * env_config.max_steps, disable=not progress, desc=f"evaluate {policy_name}")
+    for b in range(batches):
+        n = min(batch_size, episodes - b * batch_size)
+        env = UAVSearchTrackEnv(env_config, num_envs=n, seed=suite_seed + b)
+        policy = make_policy(policy_name, env_config, k_p=k_p, seed=suite_seed + b)
+        m = run_batch(
+            env,
+            policy,
+            relocalise_window,
+            picture_dir if b == 0 else None,
+            pictures,
+            on_step=lambda: bar.update(1),
+        )
+        bar.update((b + 1) * env_config.max_steps - bar.n)  # batches may end before T
+        for k, v in m.items():
+            per[k].append(v)
+    bar.close()
+    data = {k: torch.cat(v) for k, v in per.items()}
+    summary = {
+        "coverage": mean_ci(data["coverage"]),
+        "search_success_rate": proportion_ci(float(data["search_success"].sum()), episodes),
+        "first_detection_step": mean_ci(data["first_detection"]),
+        "tracking_steps": mean_ci(data["tracking_steps"]),
+        "collision_rate": proportion_ci(float(data["collision"].sum()), episodes),
+        "relocalisation_rate": proportion_ci(float(data["relocalised"].sum()), float(data["losses"].sum())),
+        "episode_reward": mean_ci(data["reward"]),
+        "episode_length": mean_ci(data["length"]),
+    }
+    return summary, data
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    """Write via a temp file and rename, so a crash never leaves a half-written result."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    with os.fdopen(fd, "w", newline="") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def write_results(out: Path, policy: str, config: dict[str, Any], summary: dict, data: dict[str, torch.Tensor]) -> None:
+    """``metrics.json`` (config + summary) and ``episodes.csv`` (one row per episode) in ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    _atomic_write(out / "metrics.json", json.dumps({"policy": policy, "config": config, "metrics": summary}, indent=2))
+    rows = [",".join(["episode", *EPISODE_METRICS])]
+    for i in range(len(data["reward"])):
+        rows.append(",".join([str(i)] + [f"{float(data[k][i]):.6g}" for k in EPISODE_METRICS]))
+    _atomic_write(out / "episodes.csv", "\n".join(rows) + "\n")
+
+
+def format_table(policy: str, summary: dict[str, dict[str, float]]) -> str:
+    """A plain-text table: metric, mean and the 95% interval."""
+    lines = [f"policy={policy}", f"  {'metric':22s} {'mean':>10s}   95% CI"]
+    for key, s in summary.items():
+        lines.append(f"  {key:22s} {s['mean']:10.3f}   [{s['ci_low']:.3f}, {s['ci_high']:.3f}]  n={s['n']}")
+    return "\n".join(lines)
+
+
+@hydra.main(version_base=None, config_path=CONF_DIR, config_name="evaluate")
+def main(cfg: DictConfig) -> dict[str, Any]:
+    """Hydra entry point (see module docstring)."""
+    out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
+    env_config = EnvConfig.from_any(cfg.env)
+    summary, data = evaluate_policy(
+        str(cfg.policy),
+        env_config,
+        episodes=cfg.episodes,
+        batch_size=cfg.batch_size,
+        suite_seed=int(cfg.suite_seed),
+        relocalise_window=cfg.relocalise_window,
+        k_p=float(cfg.k_p),
+        picture_dir=out,
+        pictures=int(cfg.pictures),
+        progress=bool(cfg.progress),
+    )
+    write_results(out, str(cfg.policy), OmegaConf.to_container(cfg, resolve=True), summary, data)
+    print(format_table(str(cfg.policy), summary))
+    print(f"wrote {out}/metrics.json and episodes.csv")
+    return summary
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1 @@
+"""Episode loops, statistics and the paper's experiments."""

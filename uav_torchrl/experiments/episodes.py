@@ -1,0 +1,90 @@
+"""One episode per world of a batched env under a policy, with per-episode search/track metrics."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import torch
+from tensordict import TensorDictBase
+
+from uav_torchrl.envs import UAVSearchTrackEnv
+from uav_torchrl.viz import save_episode_picture
+
+#: per-episode metrics returned by :func:`run_batch` (all [num_envs] tensors)
+EPISODE_METRICS = (
+    "reward",
+    "length",
+    "collision",
+    "coverage",
+    "search_success",
+    "first_detection",
+    "tracking_steps",
+    "losses",
+    "relocalised",
+)
+
+
+@torch.no_grad()
+def run_batch(
+    env: UAVSearchTrackEnv,
+    policy: Callable[[TensorDictBase], TensorDictBase],
+    relocalise_window: int = 20,
+    picture_dir: Path | None = None,
+    pictures: int = 0,
+    on_step: Callable[[], None] | None = None,
+) -> dict[str, torch.Tensor]:
+    """Reset ``env`` and run every world until its episode ends (finished worlds are masked out).
+
+    Metrics per world: episode ``reward``, ``length``, ``collision``, final ``coverage``,
+    ``search_success`` (target seen at least once), ``first_detection`` (step of the first sighting,
+    NaN if never; 0 if seen at reset), ``tracking_steps`` (steps with the target visible), ``losses``
+    (visible -> not visible events) and ``relocalised`` (losses followed by a new sighting within
+    ``relocalise_window`` steps; a loss too close to the episode end to tell is not counted).
+    Pictures of the first ``pictures`` worlds go to ``picture_dir/episode_<w>.png``.
+    """
+    if isinstance(relocalise_window, bool) or not isinstance(relocalise_window, int) or relocalise_window < 1:
+        raise ValueError(f"relocalise_window={relocalise_window!r}: must be a positive integer")
+    n, t_max = env.num_envs, env.config.max_steps
+    td = env.reset()
+    alive = torch.ones(n, dtype=torch.bool)
+    vis = td["target_visible"][:, 0].cpu()
+    out = {k: torch.zeros(n) for k in EPISODE_METRICS}
+    out["first_detection"] = torch.where(vis, 0.0, float("nan"))
+    since_loss = torch.full((n,), -1, dtype=torch.long)  # steps since the last open loss, -1 if none
+    for _ in range(t_max):
+        nxt = env.step(policy(td))["next"]
+        a = alive.float()
+        new_vis = nxt["target_visible"][:, 0].cpu()
+        step = nxt["step_count"][:, 0].cpu().float()
+        out["reward"] += a * nxt["reward"][:, 0].cpu()
+        out["length"] += a
+        out["tracking_steps"] += a * new_vis.float()
+        first = alive & new_vis & out["first_detection"].isnan()
+        out["first_detection"] = torch.where(first, step, out["first_detection"])
+        lost = alive & vis & ~new_vis
+        out["losses"] += lost.float()
+        open_loss = since_loss >= 0
+        found = alive & open_loss & new_vis & (since_loss < relocalise_window)
+        out["relocalised"] += found.float()
+        since_loss = torch.where(found | (open_loss & (since_loss + 1 >= relocalise_window)), -1, since_loss)
+        since_loss = torch.where(since_loss >= 0, since_loss + 1, since_loss)
+        since_loss = torch.where(lost, 0, since_loss)
+        out["collision"] = torch.where(alive, nxt["terminated"][:, 0].cpu().float(), out["collision"])
+        out["coverage"] = torch.where(alive, nxt["coverage"][:, 0].cpu(), out["coverage"])
+        done = nxt["done"][:, 0].cpu()
+        if picture_dir is not None:
+            for w in range(min(pictures, n)):
+                if bool(alive[w] & done[w]):
+                    save_episode_picture(env, Path(picture_dir) / f"episode_{w}.png", w)
+        # losses still open when the episode ends cannot be judged: drop them from the count
+        out["losses"] -= (alive & done & (since_loss >= 0)).float()
+        alive &= ~done
+        vis = new_vis
+        td = nxt
+        if on_step is not None:
+            on_step()
+        if not alive.any():
+            break
+    out["search_success"] = (~out["first_detection"].isnan()).float()
+    return out

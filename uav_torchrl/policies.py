@@ -1,0 +1,25 @@
+"""Named hand-written policies for the rollout and evaluation entry points (``policy=``)."""
+
+from __future__ import annotations
+
+from tensordict.nn import TensorDictModuleBase
+
+from uav_torchrl.baselines import CoveragePathPlanner, PriorPolicy, RandomWalk
+from uav_torchrl.envs import EnvConfig
+
+POLICIES = ("prior", "cpp", "random_walk", "straight")
+
+
+def make_policy(name: str, env_config: EnvConfig, k_p: float = 10.0, seed: int = 0) -> TensorDictModuleBase:
+    """``prior`` (omega = phi_g - k_p phi_o), ``cpp`` (coverage path planner), ``random_walk``,
+    ``straight`` (omega = 0)."""
+    dim = 2 if env_config.action_accel else 1
+    if name == "prior":
+        return PriorPolicy(k_p=k_p, omega_max=env_config.omega_max, action_dim=dim)
+    if name == "straight":
+        return PriorPolicy(k_p=0.0, omega_max=0.0, action_dim=dim)  # omega clipped to 0
+    if name == "cpp":
+        return CoveragePathPlanner(env_config)
+    if name == "random_walk":
+        return RandomWalk(env_config, seed=seed)
+    raise ValueError(f"policy={name!r}: unknown policy, expected one of {POLICIES}")
