@@ -35,30 +35,26 @@ class _SearchPolicy(TensorDictModuleBase):
     ]
     out_keys = ["action"]
 
-    def __init__(self, env_config: EnvConfig, avoid_range: float | None = None, heading_gain: float = 2.0) -> None:
+    def __init__(
+        self, env_config: EnvConfig, avoid_range: float | None = None, heading_gain: float = 2.0, k_p: float = 10.0
+    ) -> None:
         super().__init__()
         self.cfg = env_config
         self.omega_max = float(env_config.omega_max)
-        self.avoid_range = float(avoid_range if avoid_range is not None else 2.5 * env_config.uav_speed)
-        self.heading_gain = float(heading_gain)
+        self.avoid_range = float(avoid_range if avoid_range is not None else env_config.fov_radius)
+        self.heading_gain, self.k_p = float(heading_gain), float(k_p)
         self.action_dim = 2 if env_config.action_accel else 1
 
     def _steer(self, err: torch.Tensor) -> torch.Tensor:
         return (self.heading_gain * err).clamp(-self.omega_max, self.omega_max)
 
-    def _steer_around(self, td: TensorDictBase, goal_err: torch.Tensor, goal_dist: torch.Tensor) -> torch.Tensor:
-        """Heading rate towards a goal bearing (relative to the heading) with reactive avoidance: a
-        near obstacle in front makes a full-rate turn away from its side; a near obstacle beside the
-        UAV with the goal behind it is followed along its tangent (Bug-style) instead of cut through."""
+    def _steer_around(self, td: TensorDictBase, goal_err: torch.Tensor) -> torch.Tensor:
+        """Heading rate towards a goal bearing (relative to the heading); within ``avoid_range`` of an
+        obstacle it is blended with the prior policy's repulsion -k_p phi_o (Sec 4.1)."""
         rho, phi = td["obstacle_obs"][:, 0], td["obstacle_obs"][:, 1]
         near = td["obstacle_visible"][:, 0] & (rho < self.avoid_range)
-        ahead = phi.abs() < math.pi / 2
-        behind_it = (wrap_angle(goal_err - phi).abs() < math.pi / 4) & (goal_dist > rho)
-        left, right = wrap_angle(phi + math.pi / 2), wrap_angle(phi - math.pi / 2)
-        tangent = torch.where(left.abs() <= right.abs(), left, right)  # the smaller turn: no flipping
-        omega = self._steer(torch.where(near & behind_it, tangent, goal_err))
-        away = torch.where(phi >= 0, -self.omega_max, self.omega_max)
-        return torch.where(near & ahead, torch.ones_like(omega) * away, omega)
+        avoid = (self.heading_gain * goal_err - self.k_p * phi).clamp(-self.omega_max, self.omega_max)
+        return torch.where(near, avoid, self._steer(goal_err))
 
     def _write(self, td: TensorDictBase, omega: torch.Tensor) -> TensorDictBase:
         action = omega[:, None]
@@ -94,8 +90,8 @@ def coverage_waypoints(size: int, fov_radius: float, regions_per_side: int = 2, 
 class CoveragePathPlanner(_SearchPolicy):
     """Coverage path planning (Sec 4.3, [6]): back-and-forth sweeps of sub-regions with reactive
     obstacle avoidance; follows the target while it is seen (``track_target``) and resumes the sweep
-    at the current waypoint when it is lost. A waypoint not reached in time (e.g. inside an obstacle)
-    is skipped; after the last waypoint the sweep starts over."""
+    at the current waypoint when it is lost. A waypoint not reached in time, or lying just behind a
+    near obstacle (probably inside it), is skipped; after the last waypoint the sweep starts over."""
 
     def __init__(
         self, env_config: EnvConfig, regions_per_side: int = 2, track_target: bool = True, **kw: float
@@ -128,10 +124,20 @@ class CoveragePathPlanner(_SearchPolicy):
             self._set_deadline(pos, start)
         k = len(self.waypoints)
         target = self.waypoints[self._wp]
-        reached = (target - pos).norm(dim=1) < self.cfg.uav_speed
+        rel = target - pos
+        reached = rel.norm(dim=1) < self.cfg.uav_speed
         tracking = td["target_visible"][:, 0] & self.track_target
         self._deadline -= (~tracking).long()
-        advance = reached | (self._deadline <= 0)
+        # a waypoint just behind a near obstacle is probably inside it: skip it
+        rho, phi = td["obstacle_obs"][:, 0], td["obstacle_obs"][:, 1]
+        bearing = wrap_angle(torch.atan2(rel[:, 1], rel[:, 0]) - heading)
+        blocked = (
+            td["obstacle_visible"][:, 0]
+            & (rho < 0.75 * self.cfg.fov_radius)
+            & (wrap_angle(bearing - phi).abs() < math.pi / 4)
+            & (rel.norm(dim=1) < rho + 2 * self.cfg.obstacle_radius[1])
+        )
+        advance = reached | (self._deadline <= 0) | (blocked & ~tracking)
         if advance.any():
             self._wp[advance] = (self._wp[advance] + 1) % k
             self._set_deadline(pos, advance)
@@ -139,8 +145,7 @@ class CoveragePathPlanner(_SearchPolicy):
         rel = target - pos
         goal = wrap_angle(torch.atan2(rel[:, 1], rel[:, 0]) - heading)
         goal = torch.where(tracking, td["target_obs"][:, 1], goal)
-        dist = torch.where(tracking, td["target_obs"][:, 0], rel.norm(dim=1))
-        return self._write(td, self._steer_around(td, goal, dist))
+        return self._write(td, self._steer_around(td, goal))
 
 
 class RandomWalk(_SearchPolicy):
@@ -149,8 +154,16 @@ class RandomWalk(_SearchPolicy):
     straight flight again (a new change is drawn if an obstacle is still ahead).
     Pure search by default; ``track_target=True`` follows a visible target like the planner."""
 
-    def __init__(self, env_config: EnvConfig, seed: int = 0, track_target: bool = False, **kw: float) -> None:
-        super().__init__(env_config, **kw)
+    def __init__(
+        self,
+        env_config: EnvConfig,
+        seed: int = 0,
+        track_target: bool = False,
+        avoid_range: float | None = None,
+        **kw: float,
+    ) -> None:
+        # reacts late by default (2.5 v ahead), as a blind straight-flight walker would
+        super().__init__(env_config, avoid_range=avoid_range or 2.5 * env_config.uav_speed, **kw)
         self.track_target = track_target
         self._generator = torch.Generator().manual_seed(int(seed))
         self._turn: torch.Tensor | None = None
@@ -170,6 +183,6 @@ class RandomWalk(_SearchPolicy):
         self._turn = self._turn - omega
         self._turn = torch.where(self._turn.abs() < 1e-6, torch.zeros_like(self._turn), self._turn)
         if self.track_target:
-            follow = self._steer_around(td, td["target_obs"][:, 1], td["target_obs"][:, 0])
+            follow = self._steer_around(td, td["target_obs"][:, 1])
             omega = torch.where(td["target_visible"][:, 0], follow, omega)
         return self._write(td, omega)
