@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from torchrl.envs.transforms import Compose
+from torchrl.envs.transforms import Compose, Transform
 
 from uav_torchrl.envs import EnvConfig
 
@@ -14,11 +14,16 @@ from .state import DynamicWindowAverage, PolicyObservation, TrajectoryCentering,
 STATE_DEFAULTS: dict[str, Any] = {"w0": 1, "d": 4, "u": 3, "num_windows": 12, "normalise": True}
 
 
-def make_state_transforms(env_config: EnvConfig, state: Mapping[str, Any] | None = None) -> Compose:
-    """Centring -> dynamic windows -> policy state, from ``conf/state`` keys (see ``STATE_DEFAULTS``).
+def make_state_transforms(
+    env_config: EnvConfig, state: Mapping[str, Any] | None = None, predictor_fill: Transform | None = None
+) -> Compose:
+    """[GP fill ->] centring -> dynamic windows -> policy state, from ``state`` keys (``STATE_DEFAULTS``).
 
     With ``normalise`` (default) ranges are divided by R and window means by v * history_length so
-    every state entry is O(1); bearings stay in radians (the prior policy reads them unscaled).
+    every state entry is O(1); bearings stay in radians (the prior policy reads them unscaled). With a
+    ``predictor_fill`` (:class:`uav_torchrl.predict.TargetPredictorFill`) the state's target entry is the
+    prediction while the target is lost and its flag is ``target_known`` (seen or predicted): the
+    agent treats the predicted position as the true one (Sec 3.3).
     """
     cfg = dict(STATE_DEFAULTS)
     for key, val in (state or {}).items():
@@ -31,11 +36,11 @@ def make_state_transforms(env_config: EnvConfig, state: Mapping[str, Any] | None
     windows = DynamicWindowAverage(cfg["w0"], cfg["d"], cfg["u"], cfg["num_windows"])
     history_scale = 1.0 / (env_config.uav_speed * env_config.dt * env_config.history_length) if norm else 1.0
     rho_scale = 1.0 / env_config.fov_radius if norm else 1.0
-    return Compose(
-        TrajectoryCentering(),
-        windows,
-        PolicyObservation(cfg["num_windows"], history_scale=history_scale, rho_scale=rho_scale),
-    )
+    flag = "target_known" if predictor_fill is not None else "target_visible"
+    keys = ("h_s", "obstacle_obs", "target_obs", "obstacle_visible", flag)
+    policy_obs = PolicyObservation(cfg["num_windows"], history_scale=history_scale, rho_scale=rho_scale, in_keys=keys)
+    first = [predictor_fill] if predictor_fill is not None else []
+    return Compose(*first, TrajectoryCentering(), windows, policy_obs)
 
 
 __all__ = [

@@ -1,0 +1,208 @@
+"""Search / tracking / prediction mode switching (Sec 3.3, Figure 2) as a TorchRL transform."""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.data import Categorical, Composite
+from torchrl.envs.transforms import Transform
+
+from uav_torchrl.envs import wrap_angle
+
+from .data import AccelerationDataset, positive_int
+from .gp import GPAccelerationPredictor, finite_or_raise, integrate
+
+SEARCH, TRACK, PREDICT = 0, 1, 2
+
+
+class TargetPredictorFill(Transform):
+    """Fills the target observation with the GP prediction while a tracked target is lost.
+
+    Per world: search mode until the target is seen, tracking mode while it is seen. On a loss in
+    tracking mode the last ``w`` observed accelerations (second differences of the target positions
+    estimated from the UAV pose and the noisy (rho_g, phi_g)) are fed to the GP, in one call for all
+    worlds that lose their target on that step. The predicted accelerations are integrated to
+    positions for ``m_max`` steps (autoregressively when ``m_max > m``), starting from the position and
+    velocity of a least-squares line through the last ``velocity_window`` observed positions.
+
+    While predicting, ``target_obs`` holds the predicted relative position and ``target_predicted``
+    is set; the world returns to search mode when the predicted position variance exceeds
+    ``sigma_thresh`` or after ``m_max`` steps without a new sighting. An unfitted predictor (no data
+    yet) sends a loss straight to search mode: the paper's 0-sample row. Emits ``mode`` (0 search,
+    1 track, 2 predict), ``target_predicted`` and ``target_known`` (visible or predicted).
+
+    Observed accelerations are logged per episode and given to ``dataset`` when the world resets;
+    every ``refit_every`` finished episodes the GP is refitted on the most recent ``fit_pairs``
+    pairs: between episodes, never inside a step.
+    """
+
+    def __init__(
+        self,
+        predictor: GPAccelerationPredictor,
+        dataset: AccelerationDataset,
+        m_max: int = 20,
+        sigma_thresh: float = 36.0,
+        refit_every: int = 10,
+        fit_pairs: int = 1500,
+        learn: bool = True,
+        velocity_window: int = 4,
+    ) -> None:
+        super().__init__(in_keys=["target_obs", "target_visible"], out_keys=["target_obs"])
+        if (predictor.w, predictor.m) != (dataset.w, dataset.m):
+            raise ValueError(
+                f"predict.w/m: predictor ({predictor.w}, {predictor.m}) and dataset ({dataset.w}, {dataset.m}) disagree"
+            )
+        self.predictor, self.dataset = predictor, dataset
+        self.m_max = positive_int("m_max", m_max)
+        self.sigma_thresh = finite_or_raise("sigma_thresh", sigma_thresh)
+        self.refit_every = positive_int("refit_every", refit_every)
+        self.fit_pairs = positive_int("fit_pairs", fit_pairs)
+        self.learn = learn
+        self.velocity_window = positive_int("velocity_window", velocity_window)
+        if velocity_window > predictor.w + 1:
+            raise ValueError(f"predict.velocity_window={velocity_window}: at most w + 1 = {predictor.w + 1}")
+        self._since_fit = 0
+        self._n = 0
+
+    # ---------------------------------------------------------------- state
+    def _alloc(self, n: int, t_max: int, device: torch.device) -> None:
+        w = self.predictor.w
+        nan = float("nan")
+        self._n, self._t_max = n, t_max
+        self.mode = torch.zeros(n, dtype=torch.long, device=device)
+        self.k = torch.zeros(n, dtype=torch.long, device=device)
+        self.hist = torch.full((n, w + 2, 2), nan, device=device)  # last w + 2 estimated positions
+        self.log = torch.full((n, t_max + 1, 2), nan, device=device)  # accelerations of this episode
+        self.plan = torch.full((n, self.m_max, 2), nan, device=device)
+        self.plan_var = torch.full((n, self.m_max), math.inf, device=device)
+        self._w = w
+
+    def refit(self) -> None:
+        """Fit the GP on the stored pairs (between episodes)."""
+        x, y = self.dataset.pairs(limit=self.fit_pairs)
+        self.predictor.fit(x, y)
+        self._since_fit = 0
+
+    def _commit(self, worlds: torch.Tensor) -> None:
+        if not self.learn:
+            return
+        for w in worlds.tolist():
+            self.dataset.add_episode(self.log[w].cpu())
+            self._since_fit += 1
+        if self._since_fit >= self.refit_every:
+            self.refit()
+
+    # ---------------------------------------------------------------- prediction
+    def _predict(self, worlds: torch.Tensor, step: torch.Tensor) -> torch.Tensor:
+        """Plans for ``worlds`` that just lost the target at ``step``; returns which could be planned."""
+        w, m = self.predictor.w, self.predictor.m
+        if not self.predictor.fitted or len(worlds) == 0:
+            return torch.zeros(len(worlds), dtype=torch.bool, device=worlds.device)
+        idx = (step[:, None] - w + torch.arange(w, device=step.device)).clamp(min=0)  # a_{t-w} .. a_{t-1}
+        x = self.log[worlds[:, None], idx]  # [b, w, 2]
+        ok = ~x.isnan().flatten(1).any(dim=1) & (step >= w)
+        if not ok.any():
+            return ok
+        worlds, x = worlds[ok], x[ok]
+        # p_{t-1} and v_{t-1} from a least-squares line through the last k observed positions: a raw
+        # difference of two noisy positions is dominated by the sensing noise, a long line lags a turn
+        pts = self.hist[worlds, -1 - self.velocity_window : -1]  # p_{t-k} .. p_{t-1}
+        tc = torch.arange(pts.shape[1], dtype=pts.dtype, device=pts.device)
+        tc = tc - tc.mean()
+        mean_p = pts.mean(dim=1)
+        vel = (tc[None, :, None] * (pts - mean_p[:, None])).sum(dim=1) / (tc * tc).sum()
+        pos = mean_p + vel * tc[-1]
+        plans, variances, var_acc = [], [], torch.zeros(len(worlds), device=x.device)
+        for _ in range(math.ceil(self.m_max / m)):  # autoregressive beyond m steps
+            mean, var = self.predictor.predict(x.flatten(1))
+            mean, var = mean.to(x.device), var.to(x.device) + var_acc[:, None, None]
+            p, pv = integrate(pos, vel, mean, var)
+            plans.append(p)
+            variances.append(pv)
+            vel = vel + mean.sum(dim=1)
+            pos = p[:, -1]
+            var_acc = var[:, -1, 0]
+            x = torch.cat((x, mean), dim=1)[:, -w:]
+        self.plan[worlds] = torch.cat(plans, dim=1)[:, : self.m_max]
+        self.plan_var[worlds] = torch.cat(variances, dim=1)[:, : self.m_max]
+        return ok
+
+    # ---------------------------------------------------------------- TorchRL hooks
+    def _call(self, td: TensorDictBase) -> TensorDictBase:
+        n = td.shape[0]
+        if self._n != n:
+            raise RuntimeError("TargetPredictorFill: step before reset")
+        vis = td.get("target_visible")[:, 0]
+        obs = td.get("target_obs")
+        pos, heading = td.get("uav_position"), td.get("uav_heading")[:, 0]
+        step = td.get("step_count")[:, 0].clamp(max=self._t_max)
+        ang = heading + obs[:, 1]
+        est = pos + obs[:, 0:1] * torch.stack((torch.cos(ang), torch.sin(ang)), dim=1)
+        est = torch.where(vis[:, None], est, torch.full_like(est, float("nan")))
+        self.hist = torch.cat((self.hist[:, 1:], est[:, None]), dim=1)
+        acc = self.hist[:, -1] - 2 * self.hist[:, -2] + self.hist[:, -3]
+        ar = torch.arange(n, device=vis.device)
+        self.log[ar, step] = acc
+
+        lost = (self.mode == TRACK) & ~vis
+        self.k = torch.where(self.mode == PREDICT, self.k + 1, self.k)
+        new_mode = torch.where(vis, TRACK, self.mode)
+        if lost.any():
+            worlds = lost.nonzero().squeeze(1)
+            planned = self._predict(worlds, step[worlds])
+            new_mode[worlds] = torch.where(planned, PREDICT, SEARCH)
+            self.k[worlds] = 0
+        k = self.k.clamp(max=self.m_max - 1)
+        var = self.plan_var[ar, k]
+        expired = (new_mode == PREDICT) & ((self.k >= self.m_max) | (var > self.sigma_thresh))
+        new_mode = torch.where(expired, SEARCH, new_mode)
+        self.mode = new_mode
+        predicting = new_mode == PREDICT
+        if predicting.any():
+            rel = self.plan[ar, k] - pos
+            filled = torch.stack((rel.norm(dim=1), wrap_angle(torch.atan2(rel[:, 1], rel[:, 0]) - heading)), dim=1)
+            obs = torch.where(predicting[:, None], filled, obs)
+        td.set("target_obs", obs)
+        td.set("mode", new_mode[:, None].clone())  # self.mode is updated in place on resets
+        td.set("target_predicted", predicting[:, None])
+        td.set("target_known", (vis | predicting)[:, None])
+        return td
+
+    def _reset(self, tensordict: TensorDictBase | None, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        n, dev = tensordict_reset.shape[0], tensordict_reset.device
+        mask = None if tensordict is None else tensordict.get("_reset", None)
+        t_max = self.parent.base_env.config.max_steps if self.parent is not None else 10_000
+        if self._n != n:
+            self._alloc(n, t_max, dev)
+            worlds = torch.arange(n, device=dev)
+        else:
+            worlds = torch.arange(n, device=dev) if mask is None else mask.reshape(n, -1).any(1).nonzero().squeeze(1)
+            self._commit(worlds)
+        nan = float("nan")
+        self.log[worlds] = nan
+        self.hist[worlds] = nan
+        self.plan[worlds] = nan
+        self.plan_var[worlds] = math.inf
+        self.k[worlds] = 0
+        vis = tensordict_reset.get("target_visible")[:, 0]
+        self.mode[worlds] = torch.where(vis[worlds], TRACK, SEARCH)
+        obs = tensordict_reset.get("target_obs")
+        pos, heading = tensordict_reset.get("uav_position"), tensordict_reset.get("uav_heading")[:, 0]
+        ang = heading + obs[:, 1]
+        est = pos + obs[:, 0:1] * torch.stack((torch.cos(ang), torch.sin(ang)), dim=1)
+        self.hist[worlds, -1] = torch.where(vis[worlds, None], est[worlds], torch.full_like(est[worlds], nan))
+        false = torch.zeros((n, 1), dtype=torch.bool, device=dev)
+        tensordict_reset.set("mode", self.mode[:, None].clone())
+        tensordict_reset.set("target_predicted", false)
+        tensordict_reset.set("target_known", vis[:, None].clone())
+        return tensordict_reset
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        ref = observation_spec["target_visible"]
+        shape, dev = ref.shape, ref.device
+        observation_spec["mode"] = Categorical(3, shape=shape, dtype=torch.long, device=dev)
+        observation_spec["target_predicted"] = Categorical(2, shape=shape, dtype=torch.bool, device=dev)
+        observation_spec["target_known"] = Categorical(2, shape=shape, dtype=torch.bool, device=dev)
+        return observation_spec
