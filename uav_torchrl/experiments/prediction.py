@@ -172,11 +172,11 @@ def plot_figure5(plans: dict[int, dict[str, Any]], path: Path) -> Path | None:
     if not full:
         return None
 
-    def turn(r: dict[str, Any]) -> float:  # how far the true path bends
+    def turn(r: dict[str, Any]) -> float:  # how far the true path bends (wrapped heading change)
         t = torch.stack(r["truth"])
         d = t[1:] - t[:-1]
         a = torch.atan2(d[:, 1], d[:, 0])
-        return float((a[-1] - a[0]).abs())
+        return abs(math.remainder(float(a[-1] - a[0]), 2 * math.pi))
 
     full.sort(key=lambda wr: turn(wr[1]))
     picks = [("straight target", full[0][1]), ("turning target", full[-1][1])]
