@@ -23,3 +23,13 @@ def empty_env(num_envs: int = 1, seed: int = 0, **kw) -> UAVSearchTrackEnv:
 @pytest.fixture
 def make_empty_env():
     return empty_env
+
+
+def run_module(module: str, *overrides: str, cwd, timeout: int = 600):
+    """Run ``python -m module overrides...`` (a Hydra entry point) in ``cwd`` writing its outputs there."""
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", module, *overrides, f"hydra.run.dir={cwd}"]
+    env = dict(os.environ, MPLBACKEND="Agg")
+    return subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)

@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import subprocess
-import sys
 
 import pytest
 import torch
+from conftest import run_module
 from tensordict import TensorDict
 
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
@@ -152,18 +150,7 @@ def test_bad_input_is_named(kw, msg):
 @pytest.mark.slow
 @pytest.mark.parametrize("policy", ["cpp", "random_walk", "prior"])
 def test_evaluate_entry_point(tmp_path, policy):
-    cmd = [
-        sys.executable,
-        "-m",
-        "uav_torchrl.evaluate",
-        f"policy={policy}",
-        "episodes=8",
-        "env.max_steps=100",
-        f"hydra.run.dir={tmp_path}",
-    ]
-    out = subprocess.run(
-        cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300, env=dict(os.environ, MPLBACKEND="Agg")
-    )
+    out = run_module("uav_torchrl.evaluate", f"policy={policy}", "episodes=8", "env.max_steps=100", cwd=tmp_path)
     assert out.returncode == 0, out.stderr
     assert "collision_rate" in out.stdout and "95% CI" in out.stdout
     assert (tmp_path / "metrics.json").exists() and (tmp_path / "episode_0.png").exists()
@@ -171,7 +158,6 @@ def test_evaluate_entry_point(tmp_path, policy):
 
 @pytest.mark.slow
 def test_evaluate_entry_point_rejects_bad_episodes(tmp_path):
-    cmd = [sys.executable, "-m", "uav_torchrl.evaluate", "episodes=0", f"hydra.run.dir={tmp_path}"]
-    out = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    out = run_module("uav_torchrl.evaluate", "episodes=0", cwd=tmp_path)
     assert out.returncode != 0 and "episodes=0" in out.stderr
     assert not (tmp_path / "metrics.json").exists()

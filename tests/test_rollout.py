@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import torch
+from conftest import run_module
 
 from uav_torchrl.baselines import PriorPolicy, prior_expression
 from uav_torchrl.envs import UAVSearchTrackEnv
@@ -55,17 +53,7 @@ def test_unknown_policy_is_named():
 
 @pytest.mark.slow
 def test_hydra_main_job_writes_metrics_and_picture(tmp_path):
-    env = dict(os.environ, MPLBACKEND="Agg")
-    cmd = [
-        sys.executable,
-        "-m",
-        "uav_torchrl.rollout",
-        "num_envs=4",
-        "env.max_steps=80",
-        "env.size=100",
-        f"hydra.run.dir={tmp_path}",
-    ]
-    out = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=300)
+    out = run_module("uav_torchrl.rollout", "num_envs=4", "env.max_steps=80", "env.size=100", cwd=tmp_path)
     assert out.returncode == 0, out.stderr
     assert "collision_rate" in out.stdout
     metrics = json.loads((tmp_path / "metrics.json").read_text())
@@ -75,7 +63,6 @@ def test_hydra_main_job_writes_metrics_and_picture(tmp_path):
 
 @pytest.mark.slow
 def test_hydra_bad_config_value_is_named(tmp_path):
-    cmd = [sys.executable, "-m", "uav_torchrl.rollout", "env.alpha=3", f"hydra.run.dir={tmp_path}"]
-    out = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    out = run_module("uav_torchrl.rollout", "env.alpha=3", cwd=tmp_path)
     assert out.returncode != 0
     assert "env.alpha=3" in out.stderr

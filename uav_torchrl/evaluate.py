@@ -22,14 +22,9 @@ from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.experiments.episodes import EPISODE_METRICS, run_batch
 from uav_torchrl.experiments.stats import mean_ci, proportion_ci
 from uav_torchrl.policies import make_policy
+from uav_torchrl.validation import integer_at_least
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
-
-
-def _positive(key: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-        raise ValueError(f"{key}={value!r}: must be a positive integer")
-    return value
 
 
 def evaluate_policy(
@@ -50,7 +45,7 @@ def evaluate_policy(
     paths depend only on the seed (the env draws its random numbers in a fixed order), so policies
     are compared on the same worlds.
     """
-    episodes, batch_size = _positive("episodes", episodes), _positive("batch_size", batch_size)
+    episodes, batch_size = integer_at_least("episodes", episodes), integer_at_least("batch_size", batch_size)
     make_policy(policy_name, env_config)  # unknown names fail before any work
     per: dict[str, list[torch.Tensor]] = {k: [] for k in EPISODE_METRICS}
     batches = math.ceil(episodes / batch_size)

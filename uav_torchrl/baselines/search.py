@@ -14,6 +14,7 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 
 from uav_torchrl.envs import EnvConfig, wrap_angle
+from uav_torchrl.validation import integer_at_least
 
 
 def _obstacle_ahead(td: TensorDictBase, avoid_range: float) -> tuple[torch.Tensor, torch.Tensor]:
@@ -97,8 +98,7 @@ class CoveragePathPlanner(_SearchPolicy):
         self, env_config: EnvConfig, regions_per_side: int = 2, track_target: bool = True, **kw: float
     ) -> None:
         super().__init__(env_config, **kw)
-        if isinstance(regions_per_side, bool) or not isinstance(regions_per_side, int) or regions_per_side < 1:
-            raise ValueError(f"regions_per_side={regions_per_side!r}: must be a positive integer")
+        integer_at_least("regions_per_side", regions_per_side)
         self.track_target = track_target
         self.register_buffer("waypoints", coverage_waypoints(env_config.size, env_config.fov_radius, regions_per_side))
         self._wp: torch.Tensor | None = None

@@ -9,6 +9,7 @@ import torch
 from tensordict import TensorDictBase
 
 from uav_torchrl.envs import UAVSearchTrackEnv
+from uav_torchrl.validation import integer_at_least
 from uav_torchrl.viz import save_episode_picture
 
 #: per-episode metrics returned by :func:`run_batch` (all [num_envs] tensors)
@@ -43,8 +44,7 @@ def run_batch(
     ``relocalise_window`` steps; a loss too close to the episode end to tell is not counted).
     Pictures of the first ``pictures`` worlds go to ``picture_dir/episode_<w>.png``.
     """
-    if isinstance(relocalise_window, bool) or not isinstance(relocalise_window, int) or relocalise_window < 1:
-        raise ValueError(f"relocalise_window={relocalise_window!r}: must be a positive integer")
+    integer_at_least("relocalise_window", relocalise_window)
     n, t_max = env.num_envs, env.config.max_steps
     td = env.reset()
     alive = torch.ones(n, dtype=torch.bool)

@@ -7,12 +7,12 @@ from typing import Any
 
 import torch
 
+from uav_torchrl.validation import integer_at_least
+
 
 def positive_int(key: str, value: Any) -> int:
     """``value`` as a positive int, or one ``ValueError`` naming ``predict.<key>``."""
-    if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-        raise ValueError(f"predict.{key}={value!r}: must be a positive integer")
-    return value
+    return integer_at_least(f"predict.{key}", value)
 
 
 def second_difference(positions: torch.Tensor) -> torch.Tensor:

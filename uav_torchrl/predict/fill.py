@@ -10,9 +10,10 @@ from torchrl.data import Categorical, Composite
 from torchrl.envs.transforms import Transform
 
 from uav_torchrl.envs import wrap_angle
+from uav_torchrl.validation import positive_number
 
 from .data import AccelerationDataset, positive_int
-from .gp import GPAccelerationPredictor, finite_or_raise, integrate
+from .gp import GPAccelerationPredictor, integrate
 
 SEARCH, TRACK, PREDICT = 0, 1, 2
 
@@ -56,7 +57,7 @@ class TargetPredictorFill(Transform):
             )
         self.predictor, self.dataset = predictor, dataset
         self.m_max = positive_int("m_max", m_max)
-        self.sigma_thresh = finite_or_raise("sigma_thresh", sigma_thresh)
+        self.sigma_thresh = positive_number("predict.sigma_thresh", sigma_thresh)
         self.refit_every = positive_int("refit_every", refit_every)
         self.fit_pairs = positive_int("fit_pairs", fit_pairs)
         self.learn = learn

@@ -12,12 +12,13 @@ marginal likelihood on a random subset of the pairs, or fixed by config.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
 import gpytorch
 import torch
+
+from uav_torchrl.validation import positive_number
 
 from .data import positive_int
 
@@ -51,8 +52,8 @@ class GPAccelerationPredictor:
     ) -> None:
         self.w, self.m = positive_int("w", w), positive_int("m", m)
         for key, val in (("lengthscale", lengthscale), ("noise", noise)):
-            if val is not None and (not isinstance(val, (int, float)) or isinstance(val, bool) or not val > 0):
-                raise ValueError(f"predict.{key}={val!r}: must be a positive number or null (learned)")
+            if val is not None:
+                positive_number(f"predict.{key}", val)
         self.fixed_lengthscale, self.fixed_noise = lengthscale, noise
         self.learn_subset = positive_int("learn_subset", learn_subset)
         self.learn_iters = positive_int("learn_iters", learn_iters)
@@ -196,9 +197,3 @@ def integrate(
     var_v = torch.cumsum(accel_var, dim=1) * dt * dt
     var_p = torch.cumsum(var_v, dim=1) * dt * dt
     return pos, var_p.mean(dim=-1)
-
-
-def finite_or_raise(key: str, value: float) -> float:
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) or value <= 0:
-        raise ValueError(f"predict.{key}={value!r}: must be a positive number")
-    return float(value)

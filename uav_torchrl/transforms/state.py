@@ -14,11 +14,7 @@ from tensordict import TensorDictBase
 from torchrl.data import Composite, Unbounded
 from torchrl.envs.transforms import Transform
 
-
-def _positive_int(key: str, value: object, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ValueError(f"state.{key}={value!r}: must be an integer >= {minimum}")
-    return value
+from uav_torchrl.validation import integer_at_least, positive_number
 
 
 class _StatelessTransform(Transform):
@@ -65,10 +61,10 @@ class DynamicWindowAverage(_StatelessTransform):
         in_key: str = "uav_history_centred",
         out_key: str = "h_s",
     ) -> None:
-        self.w0 = _positive_int("w0", w0)
-        self.d = _positive_int("d", d, minimum=0)
-        self.u = _positive_int("u", u)
-        self.num_windows = _positive_int("num_windows", num_windows)
+        self.w0 = integer_at_least("state.w0", w0)
+        self.d = integer_at_least("state.d", d, minimum=0)
+        self.u = integer_at_least("state.u", u)
+        self.num_windows = integer_at_least("state.num_windows", num_windows)
         self.sizes = window_sizes(self.w0, self.d, self.u, self.num_windows)
         super().__init__(in_keys=[in_key], out_keys=[out_key])
         self._weights: torch.Tensor | None = None
@@ -116,10 +112,9 @@ class PolicyObservation(_StatelessTransform):
         in_keys: Sequence[str] = ("h_s", "obstacle_obs", "target_obs", "obstacle_visible", "target_visible"),
         out_key: str = "policy_observation",
     ) -> None:
-        for key, val in (("history_scale", history_scale), ("rho_scale", rho_scale)):
-            if not isinstance(val, (int, float)) or isinstance(val, bool) or not val > 0:
-                raise ValueError(f"state.{key}={val!r}: must be a positive number")
-        self.num_windows = _positive_int("num_windows", num_windows)
+        positive_number("state.history_scale", history_scale)
+        positive_number("state.rho_scale", rho_scale)
+        self.num_windows = integer_at_least("state.num_windows", num_windows)
         self.history_scale, self.rho_scale = float(history_scale), float(rho_scale)
         super().__init__(in_keys=list(in_keys), out_keys=[out_key])
 
