@@ -160,7 +160,9 @@ def run_script(fill, visibility):
 
 
 def test_mode_machine_track_lose_predict_and_reacquire():
-    fill = TargetPredictorFill(ConstantGP(w=4, m=3), AccelerationDataset(w=4, m=3), m_max=5, learn=False)
+    fill = TargetPredictorFill(
+        ConstantGP(w=4, m=3), AccelerationDataset(w=4, m=3), accel_window=3, m_max=5, learn=False
+    )
     vis = [0, 0] + [1] * 8 + [0, 0, 0] + [1]
     out = run_script(fill, vis)
     modes = [o[0] for o in out]
@@ -174,11 +176,18 @@ def test_mode_machine_track_lose_predict_and_reacquire():
 
 
 def test_mode_machine_gives_up_after_m_max_steps_and_on_variance():
-    fill = TargetPredictorFill(ConstantGP(w=4, m=3), AccelerationDataset(w=4, m=3), m_max=5, learn=False)
+    fill = TargetPredictorFill(
+        ConstantGP(w=4, m=3), AccelerationDataset(w=4, m=3), accel_window=3, m_max=5, learn=False
+    )
     out = run_script(fill, [1] * 8 + [0] * 8)
     assert [o[0] for o in out[8:]] == [PREDICT] * 5 + [SEARCH] * 3
     noisy = TargetPredictorFill(
-        ConstantGP(var=5.0, w=4, m=3), AccelerationDataset(w=4, m=3), m_max=5, sigma_thresh=20.0, learn=False
+        ConstantGP(var=5.0, w=4, m=3),
+        AccelerationDataset(w=4, m=3),
+        accel_window=3,
+        m_max=5,
+        sigma_thresh=20.0,
+        learn=False,
     )
     out = run_script(noisy, [1] * 8 + [0] * 8)
     # position variance: cumsum(cumsum(5)) = 5, 15, 30: the third predicted step exceeds 20
@@ -186,13 +195,15 @@ def test_mode_machine_gives_up_after_m_max_steps_and_on_variance():
 
 
 def test_no_training_data_means_no_prediction():
-    fill = TargetPredictorFill(GPAccelerationPredictor(w=4, m=3), AccelerationDataset(w=4, m=3), learn=False)
+    fill = TargetPredictorFill(
+        GPAccelerationPredictor(w=4, m=3), AccelerationDataset(w=4, m=3), accel_window=3, learn=False
+    )
     out = run_script(fill, [1] * 8 + [0] * 3)
     assert [o[0] for o in out[8:]] == [SEARCH] * 3 and not any(o[1] for o in out)
 
 
 def test_short_track_cannot_be_predicted():
-    fill = TargetPredictorFill(ConstantGP(w=4, m=3), AccelerationDataset(w=4, m=3), learn=False)
+    fill = TargetPredictorFill(ConstantGP(w=4, m=3), AccelerationDataset(w=4, m=3), accel_window=3, learn=False)
     out = run_script(fill, [1, 1, 1, 0, 0])  # fewer than w + 2 tracked steps
     assert [o[0] for o in out[3:]] == [SEARCH, SEARCH]
 
@@ -253,3 +264,15 @@ def test_table2_quick_profile_runs(tmp_path):
     assert [r["samples"] for r in rows] == [0, 50]
     assert rows[0]["predicted_steps"] == 0 and rows[1]["predicted_steps"] > 0  # 0 samples: no prediction
     assert (tmp_path / "table2.md").exists()
+
+
+def test_quadratic_acceleration_filter():
+    from uav_torchrl.predict.fill import quadratic_accel_filter
+
+    assert quadratic_accel_filter(3).tolist() == [1.0, -2.0, 1.0]  # the plain second difference
+    c = quadratic_accel_filter(7)
+    t = torch.arange(7.0)
+    for a in (0.0, 0.3, -1.2):  # exact on any quadratic path, whatever its offset and velocity
+        assert float((c * (2.0 - 0.7 * t + 0.5 * a * t * t)).sum()) == pytest.approx(a, abs=1e-5)
+    # white position noise of variance s^2 becomes s^2 * sum c^2: 6 for the second difference, 0.0476 for 7
+    assert float((c * c).sum()) == pytest.approx(1 / 21, rel=1e-4)

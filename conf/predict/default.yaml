@@ -10,3 +10,5 @@ learn_subset: 200    # pairs used to learn the hyper-parameters
 learn_iters: 20      # Adam steps on the marginal likelihood
 fit_pairs: 1500      # most recent pairs the GP is conditioned on
 refit_every: 10      # finished episodes between refits
+accel_window: 7      # positions per least-squares quadratic giving one observed acceleration (3 = raw 2nd difference)
+velocity_window: 4   # positions per least-squares line giving the start velocity of a prediction

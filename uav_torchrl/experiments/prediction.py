@@ -47,6 +47,8 @@ PREDICT_KEYS = (
     "learn_iters",
     "fit_pairs",
     "refit_every",
+    "accel_window",
+    "velocity_window",
 )
 
 
@@ -56,13 +58,29 @@ def make_predictor(p: dict[str, Any], seed: int = 0) -> GPAccelerationPredictor:
     )
 
 
+def make_fill(
+    predictor: GPAccelerationPredictor, dataset: AccelerationDataset, p: dict[str, Any], **kw: Any
+) -> TargetPredictorFill:
+    """The mode-switch transform from ``conf/predict`` keys ``p``."""
+    return TargetPredictorFill(
+        predictor,
+        dataset,
+        m_max=p["m_max"],
+        sigma_thresh=p["sigma_thresh"],
+        fit_pairs=p["fit_pairs"],
+        velocity_window=p["velocity_window"],
+        accel_window=p["accel_window"],
+        **kw,
+    )
+
+
 @torch.no_grad()
 def collect_dataset(
     env_config: EnvConfig, p: dict[str, Any], worlds: int, min_pairs: int, seed: int
 ) -> AccelerationDataset:
     """Track with the prior policy until the stored episodes give ``min_pairs`` pairs (no fitting)."""
     dataset = AccelerationDataset(p["w"], p["m"], max_episodes=10_000)
-    fill = TargetPredictorFill(make_predictor(p), dataset, p["m_max"], p["sigma_thresh"], refit_every=10**9)
+    fill = make_fill(make_predictor(p), dataset, p, refit_every=10**9)
     env = TransformedEnv(UAVSearchTrackEnv(env_config, num_envs=worlds, seed=seed), fill)
     policy = PriorPolicy(omega_max=env_config.omega_max)
     rounds = 0
@@ -107,9 +125,7 @@ def run_events(
     n = len(events["target"])
     cfg = EnvConfig.from_any(env_config, num_obstacles=0, num_occlusions=0, max_steps=horizon)
     env = UAVSearchTrackEnv(cfg, num_envs=n, seed=seed)
-    fill = TargetPredictorFill(
-        predictor, AccelerationDataset(p["w"], p["m"]), p["m_max"], p["sigma_thresh"], learn=False
-    )
+    fill = make_fill(predictor, AccelerationDataset(p["w"], p["m"]), p, learn=False)
     tenv = TransformedEnv(env, fill)
     tenv.reset()
     td = env.place(
@@ -124,6 +140,8 @@ def run_events(
     occ = events["occlusion"]
     ar = torch.arange(n)
     entered = torch.zeros(n, dtype=torch.bool)
+    entered_at = torch.zeros(n)
+    duration = torch.zeros(n)
     decided = torch.zeros(n, dtype=torch.bool)
     success = torch.zeros(n, dtype=torch.bool)
     err_sum, err_n = 0.0, 0
@@ -135,7 +153,10 @@ def run_events(
         inside = occ[ar, c[:, 0], c[:, 1]]
         exited = entered & ~inside & ~decided
         success |= exited & td["target_visible"][:, 0]
+        step = td["step_count"][:, 0].float()
+        duration = torch.where(exited, step - entered_at, duration)
         decided |= exited
+        entered_at = torch.where(inside & ~entered, step, entered_at)
         entered |= inside
         pred = td["target_predicted"][:, 0]
         if pred.any():
@@ -152,11 +173,15 @@ def run_events(
         if bool(decided.all()):
             break
     valid = int(decided.sum())
+    short = decided & (duration <= p["m_max"])  # occlusions the m_max-step prediction can bridge
     return {
         "events": valid,
         "success_rate": float(success[decided].float().mean()) if valid else float("nan"),
         "mean_error": err_sum / err_n if err_n else float("nan"),
         "predicted_steps": err_n,
+        "occlusion_steps": float(duration[decided].mean()) if valid else float("nan"),
+        "long_occlusions": float((duration[decided] > p["m_max"]).float().mean()) if valid else float("nan"),
+        "success_short": float(success[short].float().mean()) if bool(short.any()) else float("nan"),
         "plans": first_plans,
     }
 
@@ -227,13 +252,18 @@ def run_table2(cfg: DictConfig, out: Path) -> list[dict[str, Any]]:
                 "mean_error": res["mean_error"],
                 "events": res["events"],
                 "predicted_steps": res["predicted_steps"],
+                "occlusion_steps": res["occlusion_steps"],
+                "long_occlusions": res["long_occlusions"],
+                "success_rate_short_occlusions": res["success_short"],
                 "paper_success_rate": paper[0],
                 "paper_mean_error": paper[1],
             }
         )
         print(
-            f"  samples={s:5d}  success={res['success_rate']:.3f}  mean_error={res['mean_error']:.3f}"
-            f"  (events {res['events']}, predicted steps {res['predicted_steps']})"
+            f"  samples={s:5d}  success={res['success_rate']:.3f} (occlusions <= m_max: {res['success_short']:.3f})"
+            f"  mean_error={res['mean_error']:.3f}"
+            f"  (events {res['events']}, predicted steps {res['predicted_steps']}, occlusions last "
+            f"{res['occlusion_steps']:.1f} steps on average, {res['long_occlusions']:.0%} longer than m_max)"
         )
         if s == max(sizes):
             plot_figure5(res["plans"], out / "figure5.png")
@@ -242,14 +272,15 @@ def run_table2(cfg: DictConfig, out: Path) -> list[dict[str, Any]]:
         json.dumps({"config": OmegaConf.to_container(cfg, resolve=True), "rows": rows}, indent=2)
     )
     lines = [
-        "| samples | success rate | mean error (cells) | paper success | paper error |",
-        "| ---: | ---: | ---: | ---: | ---: |",
+        "| samples | success rate | success, occlusion <= m_max | mean error (cells) | paper success | paper error |",
+        "| ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for r in rows:
         pe = "-" if r["paper_mean_error"] is None else f"{r['paper_mean_error']:.3f}"
         me = "-" if math.isnan(r["mean_error"]) else f"{r['mean_error']:.3f}"
         ps = "-" if r["paper_success_rate"] is None else f"{r['paper_success_rate']:.3f}"
-        lines.append(f"| {r['samples']} | {r['success_rate']:.3f} | {me} | {ps} | {pe} |")
+        short = r["success_rate_short_occlusions"]
+        lines.append(f"| {r['samples']} | {r['success_rate']:.3f} | {short:.3f} | {me} | {ps} | {pe} |")
     (out / "table2.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return rows

@@ -10,7 +10,7 @@ from torchrl.data import Categorical, Composite
 from torchrl.envs.transforms import Transform
 
 from uav_torchrl.envs import wrap_angle
-from uav_torchrl.validation import positive_number
+from uav_torchrl.validation import integer_at_least, positive_number
 
 from .data import AccelerationDataset, positive_int
 from .gp import GPAccelerationPredictor, integrate
@@ -18,12 +18,22 @@ from .gp import GPAccelerationPredictor, integrate
 SEARCH, TRACK, PREDICT = 0, 1, 2
 
 
+def quadratic_accel_filter(k: int) -> torch.Tensor:
+    """Weights c [k] with a = sum_j c_j p_j the second derivative of the least-squares quadratic through
+    k equally spaced points (a Savitzky-Golay filter); for k = 3 it is the plain second difference."""
+    t = torch.arange(k, dtype=torch.float64)
+    t = t - t.mean()
+    design = torch.stack((torch.ones_like(t), t, t * t), dim=1)
+    return (2 * torch.linalg.pinv(design)[2]).float()
+
+
 class TargetPredictorFill(Transform):
     """Fills the target observation with the GP prediction while a tracked target is lost.
 
     Per world: search mode until the target is seen, tracking mode while it is seen. On a loss in
-    tracking mode the last ``w`` observed accelerations (second differences of the target positions
-    estimated from the UAV pose and the noisy (rho_g, phi_g)) are fed to the GP, in one call for all
+    tracking mode the last ``w`` observed accelerations (second derivatives of a least-squares quadratic
+    through the last ``accel_window`` target positions estimated from the UAV pose and the noisy
+    (rho_g, phi_g): a raw second difference would be mostly sensing noise) are fed to the GP, in one call for all
     worlds that lose their target on that step. The predicted accelerations are integrated to
     positions for ``m_max`` steps (autoregressively when ``m_max > m``), starting from the position and
     velocity of a least-squares line through the last ``velocity_window`` observed positions.
@@ -49,6 +59,7 @@ class TargetPredictorFill(Transform):
         fit_pairs: int = 1500,
         learn: bool = True,
         velocity_window: int = 4,
+        accel_window: int = 7,
     ) -> None:
         super().__init__(in_keys=["target_obs", "target_visible"], out_keys=["target_obs"])
         if (predictor.w, predictor.m) != (dataset.w, dataset.m):
@@ -64,6 +75,10 @@ class TargetPredictorFill(Transform):
         self.velocity_window = positive_int("velocity_window", velocity_window)
         if velocity_window > predictor.w + 1:
             raise ValueError(f"predict.velocity_window={velocity_window}: at most w + 1 = {predictor.w + 1}")
+        self.accel_window = integer_at_least("predict.accel_window", accel_window, minimum=3)
+        if accel_window > predictor.w + 2:
+            raise ValueError(f"predict.accel_window={accel_window}: at most w + 2 = {predictor.w + 2}")
+        self._accel_filter = quadratic_accel_filter(accel_window)
         self._since_fit = 0
         self._n = 0
 
@@ -143,7 +158,8 @@ class TargetPredictorFill(Transform):
         est = pos + obs[:, 0:1] * torch.stack((torch.cos(ang), torch.sin(ang)), dim=1)
         est = torch.where(vis[:, None], est, torch.full_like(est, float("nan")))
         self.hist = torch.cat((self.hist[:, 1:], est[:, None]), dim=1)
-        acc = self.hist[:, -1] - 2 * self.hist[:, -2] + self.hist[:, -3]
+        k_a = self.accel_window
+        acc = torch.einsum("j,njc->nc", self._accel_filter.to(self.hist), self.hist[:, -k_a:])
         ar = torch.arange(n, device=vis.device)
         self.log[ar, step] = acc
 
