@@ -34,4 +34,4 @@ target_controls:        # set L of (acceleration, heading rate) controls of the 
   - [0.0, -0.4]
 target_p_l: 0.9         # p_l: probability of keeping the current control (others share 1 - p_l)
 target_lookahead: 4.0   # velocity-obstacle horizon: the target keeps this free distance ahead (cells)
-compile_fov: false       # torch.compile the per-step FOV kernel: ~2x faster steps after ~20 s compiling
+compile_fov: false       # torch.compile the per-step FOV kernel: ~1.5x faster steps after ~20 s compiling

@@ -53,7 +53,7 @@ class EnvConfig:
     target_controls: list[list[float]] = field(default_factory=_default_target_controls)
     target_p_l: float = 0.9  # self-transition probability p_l of the control Markov chain
     target_lookahead: float = 4.0  # velocity-obstacle horizon: free distance the target keeps ahead
-    compile_fov: bool = False  # torch.compile the per-step FOV kernel (~2x faster steps, ~20 s to compile)
+    compile_fov: bool = False  # torch.compile the per-step FOV kernel (~1.5x faster steps, ~20 s to compile)
 
     @classmethod
     def from_any(cls, config: EnvConfig | Mapping[str, Any] | None = None, **overrides: Any) -> EnvConfig:

@@ -1,9 +1,10 @@
 """The per-step FOV kernel: density update (Sec 3.2), coverage and nearest obstacle in one window pass.
 
-Each world reads and writes only the (2R + 2)^2 cells of its FOV window, through flat indices into
-padded grids. Worlds are processed in chunks so the window-sized temporaries stay in cache (about 2x
-faster than one batch-wide pass on a 2-core CPU); ``torch.compile`` of the chunk kernel fuses the
-element-wise chain for another ~2x and is opt-in (``env.compile_fov=true``: ~20 s of compilation first).
+Each world reads and writes only the (2 floor(R + 1/2) + 1)^2 cells of its FOV window, through flat
+indices into padded grids. Eagerly, worlds are processed in chunks so the window-sized temporaries
+stay in cache (about 2x faster than one batch-wide pass on a 2-core CPU). ``torch.compile`` of the
+kernel fuses the element-wise chain into one pass over all worlds (the per-step update only; resets
+stay eager) and is opt-in: ``env.compile_fov=true``, ~20 s of compilation on the first step.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from collections.abc import Callable
 
 import torch
 
-CHUNK = 256  # worlds per kernel call
+CHUNK = 256  # worlds per eager kernel call (the compiled kernel fuses the chain: one call for all)
 
 OBSTACLE, COVERED = 1, 2  # bit flags of the uint8 cell grid (one gather reads both)
 
@@ -63,6 +64,7 @@ class FovKernel:
 
     def __init__(self, compile: bool = False) -> None:
         self._fn: Callable[..., tuple[torch.Tensor, ...]] = window_chunk
+        self.compiled = compile
         if compile:
             self._fn = torch.compile(window_chunk, dynamic=False)
 
@@ -79,12 +81,12 @@ class FovKernel:
         update_density: bool,
     ) -> tuple[torch.Tensor, ...]:
         n = flat.shape[0]
+        if self.compiled and update_density:  # the per-step update: one call, one shape, compiled
+            return self._fn(q, cells, flat, dx, dy, in_map, decay_coef, r2, update_density)
         parts = []
         for i in range(0, n, CHUNK):
             sl = slice(i, i + CHUNK)
-            # the compiled kernel sees one shape only: full chunks of the per-step update
-            full = update_density and min(n - i, CHUNK) == CHUNK
-            fn = self._fn if full else window_chunk
+            fn = window_chunk
             parts.append(fn(q, cells, flat[sl], dx[sl], dy[sl], in_map[sl], decay_coef[sl], r2, update_density))
         if len(parts) == 1:
             return parts[0]
