@@ -23,11 +23,46 @@ def best_of(fn, repeats: int) -> float:
     return min(times)
 
 
+def time_batch_independent(x: torch.Tensor, y: torch.Tensor, xq: torch.Tensor) -> tuple[float, float]:
+    """GPyTorch's batch-independent multi-output ExactGP (one kernel per output), fixed hyper-parameters:
+    seconds for the first prediction (conditioning) and for a repeated one."""
+    import gpytorch
+
+    t = y.shape[1]
+    batch = torch.Size([t])
+
+    class BatchIndependentGP(gpytorch.models.ExactGP):
+        def __init__(self, likelihood: gpytorch.likelihoods.GaussianLikelihood) -> None:
+            super().__init__(x, y.T.contiguous(), likelihood)
+            self.mean_module = gpytorch.means.ZeroMean(batch_shape=batch)
+            rbf = gpytorch.kernels.RBFKernel(batch_shape=batch)
+            self.covar_module = gpytorch.kernels.ScaleKernel(rbf, batch_shape=batch)
+
+        def forward(self, z: torch.Tensor) -> gpytorch.distributions.MultivariateNormal:
+            return gpytorch.distributions.MultivariateNormal(self.mean_module(z), self.covar_module(z))
+
+    likelihood = gpytorch.likelihoods.GaussianLikelihood(batch_shape=batch)
+    model = BatchIndependentGP(likelihood).eval()
+    likelihood.eval()
+
+    def predict() -> None:
+        out = model(xq)
+        out.mean, out.variance  # noqa: B018  (forces the solves)
+
+    with torch.no_grad(), gpytorch.settings.max_cholesky_size(4000), gpytorch.settings.fast_pred_var():
+        first = best_of(predict, 1)
+        again = best_of(predict, 3)
+    return first, again
+
+
 def main() -> None:
     import argparse
 
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--sklearn-learn", action="store_true", help="also time sklearn with kernel learning (slow)")
+    parser.add_argument(
+        "--batch-independent", action="store_true", help="also time GPyTorch's batch-independent multi-output GP (slow)"
+    )
     args = parser.parse_args()
     g = torch.Generator().manual_seed(0)
     t = torch.arange(4000.0)
@@ -43,6 +78,9 @@ def main() -> None:
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads; 1,500 pairs, 64 queries")
     print(f"{'':28s} {'fit (s)':>9s} {'predict (ms)':>13s}")
     print(f"{'uav_torchrl (GPyTorch)':28s} {fit_s:9.3f} {pred_s * 1e3:13.2f}")
+    if args.batch_independent:
+        bi_fit, bi_pred = time_batch_independent(x, y, xq)
+        print(f"{'GPyTorch batch-independent':28s} {bi_fit:9.3f} {bi_pred * 1e3:13.2f}")
     try:
         from sklearn.gaussian_process import GaussianProcessRegressor
         from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel

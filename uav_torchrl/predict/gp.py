@@ -1,13 +1,15 @@
 """Multi-output GP regression of future target accelerations (Sec 3.3, RBF kernel), with GPyTorch.
 
-Formulation, chosen by measurement (``benchmarks/gp_predictor.py``, 1,500 pairs, 40 inputs, 20
-outputs, this 2-core CPU): all outputs share one GPyTorch RBF kernel, so conditioning is one
-Cholesky of K(X, X) + noise I with the 2m outputs as right-hand sides (0.04 s), and a batched
-prediction for 64 queries is two matrix products and a triangular solve (~2 ms). GPyTorch's
-batch-independent multi-output ExactGP (one kernel and Cholesky per output) took 46 s to condition and
-1.4 s per prediction on the same data, even with ``max_cholesky_size`` raised past 800 and
-``fast_pred_var``. Hyper-parameters (length-scale, output scale, noise) are learned by GPyTorch's exact
-marginal likelihood on a random subset of the pairs, or fixed by config.
+Formulation, chosen by measurement (``benchmarks/gp_predictor.py --batch-independent``: 1,500 pairs,
+40 inputs, 20 outputs, 64 queries, this 2-core CPU): all outputs share one GPyTorch RBF kernel, so
+conditioning is one Cholesky of K(X, X) + noise I with the 2m outputs as right-hand sides, and a
+batched prediction is two matrix products and a triangular solve: 0.33 s to fit (hyper-parameter
+learning included) and 2.3 ms per prediction. GPyTorch's batch-independent multi-output ExactGP (one
+kernel and Cholesky per output; ``max_cholesky_size`` raised past the default 800 so it does not
+switch to iterative solves, ``fast_pred_var`` on) needed 1.3 s to condition with fixed
+hyper-parameters and 32 ms per prediction, missing the 5 ms target. Hyper-parameters (length-scale,
+output scale, noise) are learned by GPyTorch's exact marginal likelihood on a random subset of the
+pairs, or fixed by config.
 """
 
 from __future__ import annotations
