@@ -132,3 +132,14 @@ def test_windows_longer_than_history_are_refused():
 def test_unknown_state_key():
     with pytest.raises(ValueError, match="state.width=3"):
         make_state_transforms(UAVSearchTrackEnv(num_envs=1, seed=0).config, {"width": 3})
+
+
+def test_state_yaml_matches_defaults():
+    from pathlib import Path
+
+    from omegaconf import OmegaConf
+
+    from uav_torchrl.transforms import STATE_DEFAULTS
+
+    path = Path(__file__).resolve().parent.parent / "conf" / "state" / "default.yaml"
+    assert OmegaConf.to_container(OmegaConf.load(path)) == STATE_DEFAULTS
