@@ -12,7 +12,12 @@ from uav_torchrl.transforms import make_state_transforms
 
 @pytest.mark.parametrize(
     "overrides",
-    [{}, {"num_obstacles": 0, "num_occlusions": 0}, {"size": 60, "num_obstacles": 1, "max_steps": 20}, {"action_accel": True}],
+    [
+        {},
+        {"num_obstacles": 0, "num_occlusions": 0},
+        {"size": 60, "num_obstacles": 1, "max_steps": 20},
+        {"action_accel": True},
+    ],
 )
 def test_api_and_seeds_for_env_variants(overrides):
     api_test(UAVSearchTrackEnv(num_envs=4, seed=0, **overrides))

@@ -92,7 +92,7 @@ class UAVSearchTrackEnv(EnvBase):
         self._win_f = self._win.float()
         self._win_flat = (self._win[:, None] * self._side + self._win[None, :]).reshape(1, -1)
         self._kernel = FovKernel(compile=cfg.compile_fov)
-        self._world_base = (torch.arange(n, device=dev) * self._side * self._side)[:, None]
+        self._worlds = torch.arange(n, device=dev)
         self._vo = _vo_offsets().to(dev)
         n_look = max(1, int(math.ceil(cfg.target_lookahead)))
         self._look = torch.linspace(cfg.target_lookahead / n_look, cfg.target_lookahead, n_look, device=dev)
@@ -186,21 +186,18 @@ class UAVSearchTrackEnv(EnvBase):
         yi = (y + self._p).clamp(0, s - 1)
         return world * (s * s) + xi * s + yi
 
-    def _blocked(self, world_base: torch.Tensor, pts: torch.Tensor) -> torch.Tensor:
-        """Whether continuous points [n, ..., 2] fall in an obstacle (or off the map)."""
+    def _blocked(self, world: torch.Tensor, pts: torch.Tensor) -> torch.Tensor:
+        """Whether continuous points [n, ..., 2] of worlds ``world`` (broadcastable) fall in an obstacle
+        or off the map (a point lies in the cell it rounds to)."""
         cells = pts.round().long()
-        idx = (
-            world_base
-            + (cells[..., 0] + self._p).clamp(0, self._side - 1) * self._side
-            + (cells[..., 1] + self._p).clamp(0, self._side - 1)
-        )
-        return (torch.take(self._cells, idx) & _OBSTACLE).bool()
+        return (torch.take(self._cells, self._flat(world, cells[..., 0], cells[..., 1])) & _OBSTACLE).bool()
 
     def _path_blocked(
-        self, base: torch.Tensor, start: torch.Tensor, end: torch.Tensor, fr: torch.Tensor
+        self, world: torch.Tensor, start: torch.Tensor, end: torch.Tensor, fr: torch.Tensor
     ) -> torch.Tensor:
+        """Whether the straight move start -> end [n, 2] crosses an obstacle at any fraction ``fr``."""
         pts = start[:, None, :] + fr[None, :, None] * (end - start)[:, None, :]
-        return self._blocked(base.view(-1, 1), pts).any(dim=1)
+        return self._blocked(world.view(-1, 1), pts).any(dim=1)
 
     # ------------------------------------------------------------------ world generation
     def _layout(self, k: int) -> tuple[torch.Tensor, torch.Tensor]:
@@ -252,7 +249,7 @@ class UAVSearchTrackEnv(EnvBase):
             near = d2 <= c * c
             hit = (torch.take(self._cells, self._flat(world, cx, cy)) & _OBSTACLE).bool() & near
             # the cell containing the point itself must be free too (round = nearest cell centre)
-            hit |= self._blocked(idx[todo].view(k, 1) * self._side * self._side, cand)[..., None]
+            hit |= self._blocked(idx[todo].view(k, 1), cand)[..., None]
             ok = ~hit.any(dim=-1)
             first = ok.to(torch.int8).argmax(dim=1)
             good = ok.any(dim=1)
@@ -440,8 +437,7 @@ class UAVSearchTrackEnv(EnvBase):
             v = (v + acc * cfg.dt).clamp(cfg.speed_range[0], cfg.speed_range[1])
         heading = torch.stack((torch.cos(theta), torch.sin(theta)), dim=1)
         pos = old["uav_pos"] + (v * cfg.dt)[:, None] * heading
-        base = self._world_base.squeeze(1)
-        collided = self._path_blocked(base, old["uav_pos"], pos, self._uav_sub)
+        collided = self._path_blocked(self._worlds, old["uav_pos"], pos, self._uav_sub)
 
         # target: Markov-chain controls (Sec 2.2) with velocity-obstacle avoidance
         ctrl = old["tgt_ctrl"]
@@ -455,12 +451,12 @@ class UAVSearchTrackEnv(EnvBase):
         cand = old["tgt_theta"][:, None] + w_g[:, None] * cfg.dt + self._vo[None, :]  # [n, C]
         dirs = torch.stack((torch.cos(cand), torch.sin(cand)), dim=-1)  # [n, C, 2]
         ray = old["tgt_pos"][:, None, None, :] + self._look[None, None, :, None] * dirs[:, :, None, :]
-        free = ~self._blocked(self._world_base[:, :, None], ray).any(dim=-1)  # [n, C]
+        free = ~self._blocked(self._worlds[:, None, None], ray).any(dim=-1)  # [n, C]
         choice = free.to(torch.int8).argmax(dim=1)
         tgt_theta = cand.gather(1, choice[:, None]).squeeze(1)
         tgt_dir = dirs[torch.arange(n, device=dev), choice]
         tgt_pos = old["tgt_pos"] + (v_g * cfg.dt)[:, None] * tgt_dir
-        failed = ~free.any(dim=1) | self._path_blocked(base, old["tgt_pos"], tgt_pos, self._tgt_sub)
+        failed = ~free.any(dim=1) | self._path_blocked(self._worlds, old["tgt_pos"], tgt_pos, self._tgt_sub)
         # failed avoidance: the move is discarded and a new heading drawn (the target never enters Z)
         tgt_pos = torch.where(failed[:, None], old["tgt_pos"], tgt_pos)
         redraw = (torch.rand(n, generator=g, device=dev) * 2 - 1) * math.pi

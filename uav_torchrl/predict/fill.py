@@ -18,6 +18,16 @@ from .gp import GPAccelerationPredictor, integrate
 SEARCH, TRACK, PREDICT = 0, 1, 2
 
 
+def estimate_target_position(td: TensorDictBase) -> torch.Tensor:
+    """World position [n, 2] of the target from the UAV pose and the noisy (rho_g, phi_g); NaN where
+    the target is not visible."""
+    obs, vis = td.get("target_obs"), td.get("target_visible")
+    pos, heading = td.get("uav_position"), td.get("uav_heading")[:, 0]
+    ang = heading + obs[:, 1]
+    est = pos + obs[:, 0:1] * torch.stack((torch.cos(ang), torch.sin(ang)), dim=1)
+    return torch.where(vis, est, torch.full_like(est, float("nan")))
+
+
 def quadratic_accel_filter(k: int) -> torch.Tensor:
     """Weights c [k] with a = sum_j c_j p_j the second derivative of the least-squares quadratic through
     k equally spaced points (a Savitzky-Golay filter); for k = 3 it is the plain second difference."""
@@ -154,10 +164,7 @@ class TargetPredictorFill(Transform):
         obs = td.get("target_obs")
         pos, heading = td.get("uav_position"), td.get("uav_heading")[:, 0]
         step = td.get("step_count")[:, 0].clamp(max=self._t_max)
-        ang = heading + obs[:, 1]
-        est = pos + obs[:, 0:1] * torch.stack((torch.cos(ang), torch.sin(ang)), dim=1)
-        est = torch.where(vis[:, None], est, torch.full_like(est, float("nan")))
-        self.hist = torch.cat((self.hist[:, 1:], est[:, None]), dim=1)
+        self.hist = torch.cat((self.hist[:, 1:], estimate_target_position(td)[:, None]), dim=1)
         k_a = self.accel_window
         acc = torch.einsum("j,njc->nc", self._accel_filter.to(self.hist), self.hist[:, -k_a:])
         ar = torch.arange(n, device=vis.device)
@@ -205,11 +212,7 @@ class TargetPredictorFill(Transform):
         self.k[worlds] = 0
         vis = tensordict_reset.get("target_visible")[:, 0]
         self.mode[worlds] = torch.where(vis[worlds], TRACK, SEARCH)
-        obs = tensordict_reset.get("target_obs")
-        pos, heading = tensordict_reset.get("uav_position"), tensordict_reset.get("uav_heading")[:, 0]
-        ang = heading + obs[:, 1]
-        est = pos + obs[:, 0:1] * torch.stack((torch.cos(ang), torch.sin(ang)), dim=1)
-        self.hist[worlds, -1] = torch.where(vis[worlds, None], est[worlds], torch.full_like(est[worlds], nan))
+        self.hist[worlds, -1] = estimate_target_position(tensordict_reset)[worlds]
         false = torch.zeros((n, 1), dtype=torch.bool, device=dev)
         tensordict_reset.set("mode", self.mode[:, None].clone())
         tensordict_reset.set("target_predicted", false)
