@@ -1,0 +1,169 @@
+"""KAN actor with an embedded prior policy (Sec 3.5, Fig 4): compile, extend, and a lean twin.
+
+``build_prior_kan`` compiles the symbolic prior (a sympy expression over named observation entries)
+into a pykan ``MultKAN`` with ``kan.compiler.kanpiler`` and extends it by ``extra_nodes`` hidden nodes
+(paper: 2). The compiled prior edges stay symbolic and fixed; the new nodes' edges get a trainable
+B-spline branch, zero on the edges into the next layer, so at initialisation the network computes
+pi = pi0 + delta_pi with delta_pi = 0 exactly.
+
+pykan evaluates symbolic edges in a Python loop over edges; :class:`LeanKAN` loads such a model and
+evaluates the same function with the B-spline branch vectorised per layer and the symbolic edges
+grouped by function (one tensor op per function), and writes its trained parameters back into a
+pykan model (``to_pykan``) for ``plot()`` / ``auto_symbolic()``.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+
+import sympy
+import torch
+from torch import nn
+
+
+def parse_prior(expr: str | sympy.Expr, feature_names: Sequence[str]) -> sympy.Expr:
+    """The prior as a sympy expression; one ``ValueError`` naming ``algo.prior`` if it does not parse or
+    uses names that are not observation entries."""
+    if isinstance(expr, str):
+        try:
+            parsed = sympy.sympify(expr, locals={n: sympy.Symbol(n) for n in feature_names})
+        except (sympy.SympifyError, SyntaxError, TypeError) as err:
+            raise ValueError(f"algo.prior={expr!r}: not a parseable expression ({err})") from err
+    else:
+        parsed = expr
+    if not isinstance(parsed, sympy.Expr):
+        raise ValueError(f"algo.prior={expr!r}: not an expression")
+    unknown = sorted(str(s) for s in parsed.free_symbols if str(s) not in set(feature_names))
+    if unknown:
+        raise ValueError(
+            f"algo.prior={str(expr)!r}: unknown observation entries {unknown}; known: {list(feature_names)}"
+        )
+    return parsed
+
+
+def build_prior_kan(
+    expr: str | sympy.Expr, feature_names: Sequence[str], extra_nodes: int = 2, grid: int = 5, k: int = 3, seed: int = 0
+):  # -> kan.MultKAN
+    """Compile ``expr`` over ``feature_names`` and extend the first hidden layer by ``extra_nodes``."""
+    from kan.compiler import kanpiler
+
+    parsed = parse_prior(expr, feature_names)
+    torch.manual_seed(seed)
+    model = kanpiler([sympy.Symbol(n) for n in feature_names], parsed, grid=grid, k=k, auto_save=False)
+    model.save_act = False  # else DDPGLoss's deepcopy fails after a forward
+    model.auto_save = False
+    if model.depth == 1:
+        model.expand_depth()  # an identity layer after the compiled one: room for hidden nodes
+    if extra_nodes > 0:
+        model.expand_width(1, extra_nodes)  # new nodes are prepended to hidden layer 1
+        new = slice(0, extra_nodes)
+        into, out_of = model.act_fun[0], model.act_fun[1]
+        with torch.no_grad():
+            into.mask[:, new] = 1.0  # trainable B-spline edges into the new nodes (pykan's random init)
+            out_of.mask[new, :] = 1.0  # and out of them, zero at init: the output is the prior's
+            out_of.coef[new] = 0.0
+            out_of.scale_base[new] = 0.0
+    return model
+
+
+class _LeanLayer(nn.Module):
+    """One KAN layer: masked B-spline + base edges (vectorised) plus grouped fixed symbolic edges."""
+
+    def __init__(self, act, sym, subnode_scale, subnode_bias, node_scale, node_bias) -> None:
+        super().__init__()
+        self.k = int(act.k)
+        self.base_fun = act.base_fun
+        self.register_buffer("grid", act.grid.detach().clone())
+        self.coef = nn.Parameter(act.coef.detach().clone())
+        self.scale_base = nn.Parameter(act.scale_base.detach().clone())
+        self.scale_sp = nn.Parameter(act.scale_sp.detach().clone())
+        self.register_buffer("mask", act.mask.detach().clone())
+        for name, p in (
+            ("subnode_scale", subnode_scale),
+            ("subnode_bias", subnode_bias),
+            ("node_scale", node_scale),
+            ("node_bias", node_bias),
+        ):
+            self.register_buffer(name, p.detach().clone())  # fixed: the prior's node transforms
+        # group the symbolic edges by function: one evaluation per function over all its edges
+        self.groups: list[tuple[str, object]] = []
+        affine, smask = sym.affine.detach(), sym.mask.detach()
+        by_name: dict[str, list[tuple[int, int]]] = {}
+        for j in range(sym.out_dim):
+            for i in range(sym.in_dim):
+                name = sym.funs_name[j][i]
+                if name != "0" and float(smask[j, i]) != 0.0:
+                    by_name.setdefault(name, []).append((j, i))
+        for g, (name, edges) in enumerate(sorted(by_name.items())):
+            j_idx = torch.tensor([e[0] for e in edges])
+            i_idx = torch.tensor([e[1] for e in edges])
+            self.register_buffer(f"sym_j{g}", j_idx)
+            self.register_buffer(f"sym_i{g}", i_idx)
+            self.register_buffer(f"sym_affine{g}", affine[j_idx, i_idx].clone())  # [E, 4]: a, b, c, d
+            self.register_buffer(f"sym_mask{g}", smask[j_idx, i_idx].clone())
+            self.groups.append((name, sym.funs[edges[0][0]][edges[0][1]]))
+        self.out_dim = int(sym.out_dim)
+
+    def _b_splines(self, x: torch.Tensor) -> torch.Tensor:
+        """B-spline bases [batch, in, G + k] by the Cox-de Boor recursion (as pykan's B_batch)."""
+        grid = self.grid[None]  # [1, in, G + 2k + 1]
+        xs = x[:, :, None]
+        value = ((xs >= grid[:, :, :-1]) & (xs < grid[:, :, 1:])).to(x.dtype)
+        for p in range(1, self.k + 1):
+            left = (xs - grid[:, :, : -(p + 1)]) / (grid[:, :, p:-1] - grid[:, :, : -(p + 1)])
+            right = (grid[:, :, p + 1 :] - xs) / (grid[:, :, p + 1 :] - grid[:, :, 1:-p])
+            value = left * value[:, :, :-1] + right * value[:, :, 1:]
+        return torch.nan_to_num(value)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        spline = torch.einsum("bic,ijc->bij", self._b_splines(x), self.coef)
+        numeric = self.mask * (self.scale_base * self.base_fun(x)[:, :, None] + self.scale_sp * spline)
+        y = numeric.sum(dim=1)
+        for g, (_, fun) in enumerate(self.groups):
+            i_idx, j_idx = getattr(self, f"sym_i{g}"), getattr(self, f"sym_j{g}")
+            aff, m = getattr(self, f"sym_affine{g}"), getattr(self, f"sym_mask{g}")
+            z = aff[:, 2] * fun(aff[:, 0] * x[:, i_idx] + aff[:, 1]) + aff[:, 3]
+            y = y.index_add(1, j_idx, m * z)
+        y = self.subnode_scale * y + self.subnode_bias
+        return self.node_scale * y + self.node_bias
+
+
+class LeanKAN(nn.Module):
+    """Vectorised twin of a pykan ``MultKAN`` with sum nodes only (what the compiler builds)."""
+
+    def __init__(self, model) -> None:
+        super().__init__()
+        if any(w[1] > 0 for w in model.width):
+            raise ValueError("LeanKAN supports sum nodes only (the model has multiplication nodes)")
+        # kept outside the module tree (a tuple is not registered): its parameters are not ours
+        self._template = (copy.deepcopy(model),)
+        self.input_id = model.input_id.detach().clone().long()
+        self.layers = nn.ModuleList(
+            _LeanLayer(
+                model.act_fun[l],
+                model.symbolic_fun[l],
+                model.subnode_scale[l],
+                model.subnode_bias[l],
+                model.node_scale[l],
+                model.node_bias[l],
+            )
+            for l in range(model.depth)
+        )
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        shape = x.shape[:-1]
+        x = x.reshape(-1, x.shape[-1])[:, self.input_id]  # pykan wants 2-D input
+        for layer in self.layers:
+            x = layer(x)
+        return x.reshape(*shape, x.shape[-1])
+
+    def to_pykan(self):  # -> kan.MultKAN
+        """A pykan model with this network's (trained) spline parameters, for plot() / auto_symbolic()."""
+        model = copy.deepcopy(self._template[0])
+        with torch.no_grad():
+            for l, layer in enumerate(self.layers):
+                model.act_fun[l].coef.copy_(layer.coef)
+                model.act_fun[l].scale_base.copy_(layer.scale_base)
+                model.act_fun[l].scale_sp.copy_(layer.scale_sp)
+        return model
