@@ -141,14 +141,14 @@ class LeanKAN(nn.Module):
         self.input_id = model.input_id.detach().clone().long()
         self.layers = nn.ModuleList(
             _LeanLayer(
-                model.act_fun[l],
-                model.symbolic_fun[l],
-                model.subnode_scale[l],
-                model.subnode_bias[l],
-                model.node_scale[l],
-                model.node_bias[l],
+                model.act_fun[li],
+                model.symbolic_fun[li],
+                model.subnode_scale[li],
+                model.subnode_bias[li],
+                model.node_scale[li],
+                model.node_bias[li],
             )
-            for l in range(model.depth)
+            for li in range(model.depth)
         )
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -162,8 +162,8 @@ class LeanKAN(nn.Module):
         """A pykan model with this network's (trained) spline parameters, for plot() / auto_symbolic()."""
         model = copy.deepcopy(self._template[0])
         with torch.no_grad():
-            for l, layer in enumerate(self.layers):
-                model.act_fun[l].coef.copy_(layer.coef)
-                model.act_fun[l].scale_base.copy_(layer.scale_base)
-                model.act_fun[l].scale_sp.copy_(layer.scale_sp)
+            for act, layer in zip(model.act_fun, self.layers, strict=True):
+                act.coef.copy_(layer.coef)
+                act.scale_base.copy_(layer.scale_base)
+                act.scale_sp.copy_(layer.scale_sp)
         return model
