@@ -3,7 +3,7 @@ PY ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: run test test-quick lint bench setup
+.PHONY: run rollout test test-quick lint bench setup
 
 $(VENV)/.installed: pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -14,6 +14,9 @@ $(VENV)/.installed: pyproject.toml constraints.txt
 setup: $(VENV)/.installed
 
 run: setup
+	$(BIN)/python -m uav_torchrl.train $(ARGS)
+
+rollout: setup
 	$(BIN)/python -m uav_torchrl.rollout $(ARGS)
 
 test: setup

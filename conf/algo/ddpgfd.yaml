@@ -1,0 +1,16 @@
+# DDPGfD (Sec 4.4): DDPG with demonstrations of a demonstrator (here the prior policy) in the buffer.
+name: ddpgfd
+actor_cells: [256, 256]
+lr_actor: 5.0e-4
+lr_critic: 2.0e-3
+betas: [0.9, 0.999]
+gamma: 0.99
+tau: 0.005
+critic_cells: [512, 512]
+sigma_init: 0.3
+sigma_end: 0.05
+annealing_steps: 20000
+seed: 0
+demo_episodes: 4            # demonstrator episodes stored before training
+demo_ratio: 0.25            # fraction of every batch drawn from the demonstrations
+bc_weight: 1.0              # weight of the behaviour-cloning loss ||pi(s) - a_demo||^2 on them

@@ -1,0 +1,14 @@
+# KAN-DDPG (Sec 4.4): the KbDDPG KAN structure, randomly initialised, no prior.
+name: kan_ddpg
+prior: "phi_g - 10*phi_o"   # Sec 4.1 prior over policy_observation entries (k_p = 10)
+extra_nodes: 2              # Sec 4.1: KAN nodes added after embedding the prior
+lr_actor: 5.0e-4            # Table 1 l_a
+lr_critic: 2.0e-3           # Table 1 l_c
+betas: [0.9, 0.999]         # Table 1 Adam beta
+gamma: 0.99                 # Table 1
+tau: 0.005                  # Table 1 soft update
+critic_cells: [512, 512]    # Sec 4.1: 512 hidden units
+sigma_init: 0.3             # Gaussian exploration noise, annealed
+sigma_end: 0.05
+annealing_steps: 20000
+seed: 0
