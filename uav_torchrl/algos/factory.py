@@ -22,6 +22,7 @@ from uav_torchrl.models import LeanKAN, build_prior_kan
 from uav_torchrl.transforms import PolicyObservation, make_state_transforms
 
 ALGOS = ("ddpg", "kan_ddpg", "kbddpg", "ddpgfd")
+KAN_IMPLS = ("lean", "pykan")  # LeanKAN (vectorised) or pykan's MultKAN itself (the reference)
 OBS = "policy_observation"
 
 
@@ -48,6 +49,18 @@ class _Clamp(nn.Module):
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         return torch.maximum(torch.minimum(self.net(obs), self.high), self.low)
+
+
+class _Pykan(nn.Module):
+    """pykan's MultKAN as an actor network: it wants 2-D input."""
+
+    def __init__(self, kan: nn.Module) -> None:
+        super().__init__()
+        self.kan = kan
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        out = self.kan(obs.reshape(-1, obs.shape[-1]))
+        return out.reshape(*obs.shape[:-1], out.shape[-1])
 
 
 class _TanhScale(nn.Module):
@@ -87,7 +100,10 @@ def make_actor(algo: Mapping[str, Any], env: TransformedEnv) -> TensorDictModule
             kan = KAN(width=width, grid=5, k=3, auto_save=False, save_act=False)
         if n_act != 1:
             raise ValueError(f"algo.name={name!r}: KAN actors drive the heading rate only (env.action_accel=false)")
-        net = _Clamp(LeanKAN(kan), low, high)
+        impl = str(algo.get("kan_impl", "lean"))
+        if impl not in KAN_IMPLS:
+            raise ValueError(f"algo.kan_impl={impl!r}: expected one of {KAN_IMPLS}")
+        net = _Clamp(LeanKAN(kan) if impl == "lean" else _Pykan(kan), low, high)
     return TensorDictModule(net, in_keys=[OBS], out_keys=["action"])
 
 
