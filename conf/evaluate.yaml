@@ -4,6 +4,7 @@ defaults:
   - env: default
   - _self_
 policy: prior           # prior | cpp | random_walk | straight
+checkpoint: null        # a training checkpoint.pt: evaluate its trained actor instead of `policy`
 episodes: 100           # episodes (one world each) in the suite
 batch_size: 128         # worlds stepped together; the suite does not depend on it
 suite_seed: 1000        # seeds the suite: every policy sees the same maps, starts and target paths

@@ -12,6 +12,8 @@ updates_per_frame: 1    # gradient updates per collected env step (Algorithm 1: 
 batch_size: 256
 buffer_size: 100000
 warmup_frames: 500      # frames collected before the first update
+checkpoint_every: 10    # episodes between checkpoints (outputs/.../checkpoint.pt, written atomically)
+resume: null            # path of a checkpoint.pt to continue from
 hydra:
   run:
     dir: outputs/train/${algo.name}/${now:%Y-%m-%d_%H-%M-%S}

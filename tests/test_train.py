@@ -101,3 +101,85 @@ def test_two_episode_training_run(tmp_path, algo):
     for name in ("actor.pt", "critic.pt", "training.png"):
         assert (tmp_path / name).stat().st_size > 0
     assert not list(tmp_path.glob("*.tmp"))
+
+
+TINY = ["env.max_steps=30", "warmup_frames=32", "batch_size=16", "frames_per_batch=10", "checkpoint_every=1"]
+
+
+@pytest.mark.slow
+def test_sigkill_then_resume_finishes_the_episodes(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from uav_torchrl.train import load_checkpoint
+
+    first, second = tmp_path / "first", tmp_path / "second"
+    first.mkdir()
+    second.mkdir()
+    cmd = [sys.executable, "-m", "uav_torchrl.train", "algo=ddpg", "episodes=6", *TINY, f"hydra.run.dir={first}"]
+    proc = subprocess.Popen(
+        cmd, cwd=first, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=dict(os.environ, MPLBACKEND="Agg")
+    )
+    ckpt, deadline = first / "checkpoint.pt", time.time() + 240
+    try:
+        while time.time() < deadline:
+            if ckpt.exists():
+                try:
+                    if len(load_checkpoint(ckpt, "ddpg")["rows"]) >= 2:
+                        break
+                except ValueError:
+                    pass  # caught between the write of the temp file and the rename: not yet readable
+            time.sleep(0.1)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait()
+    done = len(load_checkpoint(ckpt, "ddpg")["rows"])  # intact after the kill
+    assert 2 <= done < 6
+    out = run_module("uav_torchrl.train", "algo=ddpg", "episodes=6", *TINY, f"resume={ckpt}", cwd=second)
+    assert out.returncode == 0, out.stderr
+    rows = (second / "episodes.csv").read_text().splitlines()[1:]
+    assert len(rows) == 6
+    assert [int(r.split(",")[0]) for r in rows] == [1, 2, 3, 4, 5, 6]
+    assert len(load_checkpoint(second / "checkpoint.pt", "ddpg")["rows"]) == 6
+
+
+def test_bad_checkpoints_are_refused(tmp_path):
+    from uav_torchrl.train import load_checkpoint, save_checkpoint
+
+    good = tmp_path / "c.pt"
+    save_checkpoint(good, {"format": 1, "algo": "ddpg", "rows": []})
+    assert load_checkpoint(good, "ddpg")["algo"] == "ddpg"
+    with pytest.raises(ValueError, match="not 'kbddpg'"):
+        load_checkpoint(good, "kbddpg")
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(good.read_bytes()[:40])
+    with pytest.raises(ValueError, match="resume=.*corrupt"):
+        load_checkpoint(bad, "ddpg")
+    with pytest.raises(ValueError, match="resume=.*corrupt"):
+        load_checkpoint(tmp_path / "missing.pt", "ddpg")
+
+
+@pytest.mark.slow
+def test_evaluate_a_trained_checkpoint(tmp_path):
+    train_dir, eval_dir = tmp_path / "train", tmp_path / "eval"
+    train_dir.mkdir()
+    eval_dir.mkdir()
+    out = run_module("uav_torchrl.train", "algo=kbddpg", "episodes=2", *TINY, cwd=train_dir)
+    assert out.returncode == 0, out.stderr
+    ckpt = train_dir / "checkpoint.pt"
+    out = run_module(
+        "uav_torchrl.evaluate", f"checkpoint={ckpt}", "episodes=4", "env.max_steps=40", "progress=false", cwd=eval_dir
+    )
+    assert out.returncode == 0, out.stderr
+    assert "policy=checkpoint" in out.stdout and (eval_dir / "metrics.json").exists()
+
+
+def test_evaluate_names_a_bad_checkpoint(tmp_path):
+    from uav_torchrl.evaluate import evaluate_policy
+
+    (tmp_path / "x.pt").write_text("not a checkpoint")
+    with pytest.raises(ValueError, match="checkpoint=.*corrupt"):
+        evaluate_policy("prior", EnvConfig(), episodes=2, checkpoint=str(tmp_path / "x.pt"))

@@ -1,6 +1,7 @@
 """Evaluate a policy on a fixed, seeded suite of worlds with 95% confidence intervals (Sec 4.3).
 
-``python -m uav_torchrl.evaluate policy=prior|cpp|random_walk episodes=100 env.size=125`` writes
+``python -m uav_torchrl.evaluate policy=prior|cpp|random_walk episodes=100 env.size=125`` (or
+``checkpoint=outputs/train/.../checkpoint.pt`` for a trained actor) writes
 ``metrics.json``, ``episodes.csv`` and episode pictures to the Hydra output folder and prints a table.
 """
 
@@ -21,7 +22,7 @@ from tqdm import tqdm
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.experiments.episodes import EPISODE_METRICS, run_batch
 from uav_torchrl.experiments.stats import mean_ci, proportion_ci
-from uav_torchrl.policies import make_policy
+from uav_torchrl.policies import checkpoint_policy, make_policy
 from uav_torchrl.validation import integer_at_least
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
@@ -38,6 +39,7 @@ def evaluate_policy(
     picture_dir: Path | None = None,
     pictures: int = 0,
     progress: bool = False,
+    checkpoint: str | None = None,
 ) -> tuple[dict[str, dict[str, float]], dict[str, torch.Tensor]]:
     """Run ``episodes`` episodes of ``policy_name``; returns (summary with 95% CIs, per-episode metrics).
 
@@ -46,14 +48,20 @@ def evaluate_policy(
     are compared on the same worlds.
     """
     episodes, batch_size = integer_at_least("episodes", episodes), integer_at_least("batch_size", batch_size)
-    make_policy(policy_name, env_config)  # unknown names fail before any work
+    if checkpoint is not None:
+        checkpoint_policy(checkpoint, env_config)  # a bad checkpoint fails before any work
+    else:
+        make_policy(policy_name, env_config)  # unknown names fail before any work
     per: dict[str, list[torch.Tensor]] = {k: [] for k in EPISODE_METRICS}
     batches = math.ceil(episodes / batch_size)
     bar = tqdm(total=batches * env_config.max_steps, disable=not progress, desc=f"evaluate {policy_name}")
     for b in range(batches):
         n = min(batch_size, episodes - b * batch_size)
         env = UAVSearchTrackEnv(env_config, num_envs=n, seed=suite_seed + b)
-        policy = make_policy(policy_name, env_config, k_p=k_p, seed=suite_seed + b)
+        if checkpoint is not None:
+            policy = checkpoint_policy(checkpoint, env_config)
+        else:
+            policy = make_policy(policy_name, env_config, k_p=k_p, seed=suite_seed + b)
         m = run_batch(
             env,
             policy,
@@ -111,8 +119,9 @@ def main(cfg: DictConfig) -> dict[str, Any]:
     """Hydra entry point (see module docstring)."""
     out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
     env_config = EnvConfig.from_any(cfg.env)
+    name = "checkpoint" if cfg.get("checkpoint") else str(cfg.policy)
     summary, data = evaluate_policy(
-        str(cfg.policy),
+        name,
         env_config,
         episodes=cfg.episodes,
         batch_size=cfg.batch_size,
@@ -122,9 +131,10 @@ def main(cfg: DictConfig) -> dict[str, Any]:
         picture_dir=out,
         pictures=int(cfg.pictures),
         progress=bool(cfg.progress),
+        checkpoint=cfg.get("checkpoint"),
     )
-    write_results(out, str(cfg.policy), OmegaConf.to_container(cfg, resolve=True), summary, data)
-    print(format_table(str(cfg.policy), summary))
+    write_results(out, name, OmegaConf.to_container(cfg, resolve=True), summary, data)
+    print(format_table(name, summary))
     print(f"wrote {out}/metrics.json and episodes.csv")
     return summary
 

@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import time
 from pathlib import Path
+from typing import Any
 
 import hydra
 import torch
@@ -51,6 +53,7 @@ def validate(cfg: DictConfig) -> None:
     integer_at_least("buffer_size", cfg.buffer_size)
     integer_at_least("warmup_frames", cfg.warmup_frames, minimum=0)
     integer_at_least("updates_per_frame", cfg.updates_per_frame, minimum=0)
+    integer_at_least("checkpoint_every", cfg.checkpoint_every)
     if cfg.batch_size > cfg.buffer_size:
         raise ValueError(f"batch_size={cfg.batch_size}: larger than buffer_size={cfg.buffer_size}")
     for key in ("lr_actor", "lr_critic", "tau", "gamma"):
@@ -62,6 +65,30 @@ def collect_demonstrations(env, episodes: int, max_frames: int) -> TensorDictBas
     prior = PriorPolicy(omega_max=env.base_env.config.omega_max)
     data = env.rollout(env.base_env.config.max_steps * episodes, prior, break_when_any_done=False)
     return data.reshape(-1)[:max_frames]
+
+
+CHECKPOINT_FORMAT = 1
+
+
+def save_checkpoint(path: Path, state: dict[str, Any]) -> None:
+    """Write atomically (temp file + rename): an interrupted run never leaves a half-written checkpoint."""
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(state, tmp)
+    os.replace(tmp, path)
+
+
+def load_checkpoint(path: str | Path, algo_name: str | None, key: str = "resume") -> dict[str, Any]:
+    """A checkpoint written by :func:`train`; one ValueError naming ``key`` if it is unreadable,
+    truncated or (``algo_name`` given) from another algorithm."""
+    try:
+        state = torch.load(path, weights_only=False)
+    except Exception as err:  # truncated, not a torch file, missing
+        raise ValueError(f"{key}={str(path)!r}: corrupt or unreadable checkpoint ({err})") from err
+    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
+        raise ValueError(f"{key}={str(path)!r}: not a uav_torchrl training checkpoint")
+    if algo_name is not None and state["algo"] != algo_name:
+        raise ValueError(f"{key}={str(path)!r}: checkpoint of algo {state['algo']!r}, not {algo_name!r}")
+    return state
 
 
 def update(
@@ -110,15 +137,58 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
         buffer = TensorDictReplayBuffer(
             storage=LazyTensorStorage(int(cfg.buffer_size)), batch_size=int(cfg.batch_size) - n_demo
         )
-    collector = Collector(env, explore, frames_per_batch=int(cfg.frames_per_batch), total_frames=-1)
     n = int(cfg.num_envs)
-    ret, track = torch.zeros(n), torch.zeros(n)
     rows: list[dict[str, float]] = []
+    frames = 0
+    if cfg.get("resume"):  # networks, targets, optimisers, buffers, noise, RNG states, episode log
+        state = load_checkpoint(cfg.resume, str(algo.name))
+        try:
+            loss.load_state_dict(state["loss"])
+            opt_actor.load_state_dict(state["opt_actor"])
+            opt_critic.load_state_dict(state["opt_critic"])
+            buffer.load_state_dict(state["buffer"])
+            if demos is not None:
+                demos.load_state_dict(state["demos"])
+            explore[1].load_state_dict(state["noise"])
+        except (RuntimeError, KeyError, ValueError, TypeError) as err:
+            raise ValueError(f"resume={str(cfg.resume)!r}: checkpoint does not fit this config ({err})") from err
+        rows, frames = list(state["rows"]), int(state["frames"])
+        torch.set_rng_state(state["rng"])
+        env.base_env._generator.set_state(state["env_rng"])
+        env.reset()  # resume at an episode boundary: unfinished episodes of the killed run are dropped
+    collector = Collector(env, explore, frames_per_batch=int(cfg.frames_per_batch), total_frames=-1)
+    ret, track = torch.zeros(n), torch.zeros(n)
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "episodes.csv"
-    with open(log_path, "w", newline="") as f:
-        csv.writer(f).writerow(LOG_FIELDS)
-    frames, start, losses = 0, time.perf_counter(), {"loss_value": math.nan, "loss_actor": math.nan}
+    with open(log_path, "w", newline="") as f:  # rewritten from the (resumed) log: never half a row
+        writer = csv.writer(f)
+        writer.writerow(LOG_FIELDS)
+        writer.writerows([r[k] for k in LOG_FIELDS] for r in rows)
+    start, losses = time.perf_counter(), {"loss_value": math.nan, "loss_actor": math.nan}
+
+    def checkpoint() -> None:
+        save_checkpoint(
+            out / "checkpoint.pt",
+            {
+                "format": CHECKPOINT_FORMAT,
+                "algo": str(algo.name),
+                "rows": rows,
+                "frames": frames,
+                "algo_config": OmegaConf.to_container(algo, resolve=True),
+                "state_config": OmegaConf.to_container(cfg.state, resolve=True),
+                "env_config": OmegaConf.to_container(cfg.env, resolve=True),
+                "actor": actor.state_dict(),
+                "loss": loss.state_dict(),
+                "opt_actor": opt_actor.state_dict(),
+                "opt_critic": opt_critic.state_dict(),
+                "buffer": buffer.state_dict(),
+                "demos": demos.state_dict() if demos is not None else None,
+                "noise": explore[1].state_dict(),
+                "rng": torch.get_rng_state(),
+                "env_rng": env.base_env._generator.get_state(),
+            },
+        )
+
     for data in collector:
         data = data.reshape(n, -1)
         buffer.extend(data.reshape(-1))
@@ -150,9 +220,12 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
                 ret[w], track[w] = 0.0, 0.0
                 with open(log_path, "a", newline="") as f:
                     csv.writer(f).writerow([row[k] for k in LOG_FIELDS])
+                if len(rows) % int(cfg.checkpoint_every) == 0:
+                    checkpoint()
         if len(rows) >= int(cfg.episodes):
             break
     collector.shutdown()
+    checkpoint()
     for name, module in (("actor.pt", actor), ("critic.pt", critic)):
         tmp = out / (name + ".tmp")
         torch.save(module.state_dict(), tmp)
