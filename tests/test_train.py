@@ -90,15 +90,18 @@ def test_two_episode_training_run(tmp_path, algo):
         f"algo={algo}",
         "episodes=2",
         "env.max_steps=40",
-        "warmup_frames=64",
-        "batch_size=32",
-        "frames_per_batch=20",
+        "warmup_frames=16",
+        "batch_size=16",
+        "frames_per_batch=10",
+        "env.num_obstacles=0",
         cwd=tmp_path,
     )
     assert out.returncode == 0, out.stderr
     lines = (tmp_path / "episodes.csv").read_text().splitlines()
     assert lines[0].startswith("episode,reward") and len(lines) >= 3
-    for name in ("actor.pt", "critic.pt", "training.png"):
+    last = dict(zip(lines[0].split(","), lines[-1].split(","), strict=True))
+    assert last["loss_value"] != "nan" and last["loss_actor"] != "nan"  # updates really ran
+    for name in ("actor.pt", "critic.pt", "training.png", "checkpoint.pt"):
         assert (tmp_path / name).stat().st_size > 0
     assert not list(tmp_path.glob("*.tmp"))
 

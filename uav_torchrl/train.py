@@ -97,8 +97,9 @@ def update(
     """One DDPG update (critic and actor, then the soft target update); DDPGfD adds a behaviour-cloning
     term on the demonstration part of the batch. The actor loss sees the critic detached (DDPGLoss) and
     the critic loss uses the target actor, so the summed backward gives each its own gradient."""
-    if demo is not None:
-        batch = torch.cat((batch, demo), dim=0)
+    if demo is not None:  # collector data carry extra keys (trajectory ids): keep the shared ones
+        keys = sorted(set(batch.keys(True, True)) & set(demo.keys(True, True)), key=str)
+        batch = torch.cat((batch.select(*keys), demo.select(*keys)), dim=0)
     out = loss(batch)
     actor_loss = out["loss_actor"]
     if demo is not None:
