@@ -48,20 +48,18 @@ def evaluate_policy(
     are compared on the same worlds.
     """
     episodes, batch_size = integer_at_least("episodes", episodes), integer_at_least("batch_size", batch_size)
-    if checkpoint is not None:
-        checkpoint_policy(checkpoint, env_config)  # a bad checkpoint fails before any work
-    else:
-        make_policy(policy_name, env_config)  # unknown names fail before any work
+    # a bad checkpoint or an unknown name fails before any work; a trained actor is stateless and
+    # loaded once, the named baselines are built per batch (the random walk is seeded per batch)
+    trained = checkpoint_policy(checkpoint, env_config) if checkpoint is not None else None
+    if trained is None:
+        make_policy(policy_name, env_config)
     per: dict[str, list[torch.Tensor]] = {k: [] for k in EPISODE_METRICS}
     batches = math.ceil(episodes / batch_size)
     bar = tqdm(total=batches * env_config.max_steps, disable=not progress, desc=f"evaluate {policy_name}")
     for b in range(batches):
         n = min(batch_size, episodes - b * batch_size)
         env = UAVSearchTrackEnv(env_config, num_envs=n, seed=suite_seed + b)
-        if checkpoint is not None:
-            policy = checkpoint_policy(checkpoint, env_config)
-        else:
-            policy = make_policy(policy_name, env_config, k_p=k_p, seed=suite_seed + b)
+        policy = trained if trained is not None else make_policy(policy_name, env_config, k_p=k_p, seed=suite_seed + b)
         m = run_batch(
             env,
             policy,
