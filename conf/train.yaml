@@ -3,6 +3,7 @@ defaults:
   - env: default
   - state: default
   - algo: kbddpg
+  - predict: default
   - _self_
 episodes: 10            # training episodes (the paper: 100); the default is a short run
 num_envs: 1             # worlds stepped together (the paper trains one at a time)
@@ -13,7 +14,14 @@ batch_size: 256
 buffer_size: 100000
 warmup_frames: 500      # frames collected before the first update
 checkpoint_every: 10    # episodes between checkpoints (outputs/.../checkpoint.pt, written atomically)
-resume: null            # path of a checkpoint.pt to continue from
+resume: null            # path of a checkpoint.pt to continue from (same algo/env/state/predict config)
+use_predictor: true     # Sec 3.3: GP fill of the lost target's position (predict.* keys), refitted between episodes
+eval_every: 5           # episodes between evaluations on the fixed suite (eval.csv); 0 = off
+eval_episodes: 16       # worlds in that suite
+eval_suite_seed: 1000   # its seed (the uav_torchrl.evaluate default: the same worlds)
+logger: csv             # csv | tensorboard | wandb | none: TorchRL logger under <run>/logs (episodes.csv is always written)
+wandb_online: false     # wandb runs offline (no network needed) unless true
+progress: true          # tqdm progress bar over episodes
 hydra:
   run:
     dir: outputs/train/${algo.name}/${now:%Y-%m-%d_%H-%M-%S}

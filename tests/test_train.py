@@ -58,14 +58,17 @@ def test_updates_lower_the_critic_loss_on_a_fixed_batch():
 
 
 def cfg_for(**over):
+    """The composed training config (Hydra's compose API) with ``over`` applied."""
     from pathlib import Path
 
+    from hydra import compose, initialize_config_dir
+
     conf = Path(__file__).resolve().parent.parent / "conf"
-    base = OmegaConf.load(conf / "train.yaml")
-    base.algo = OmegaConf.load(conf / "algo" / "kbddpg.yaml")
+    with initialize_config_dir(config_dir=str(conf), version_base=None):
+        cfg = compose(config_name="train")
     for k, v in over.items():
-        OmegaConf.update(base, k, v)
-    return base
+        OmegaConf.update(cfg, k, v)
+    return cfg
 
 
 @pytest.mark.parametrize(
@@ -75,6 +78,9 @@ def cfg_for(**over):
         ("algo.lr_actor", 0.0, "algo.lr_actor=0.0"),
         ("batch_size", 10**6, "batch_size=1000000"),
         ("episodes", 0, "episodes=0"),
+        ("logger", "mlflow", "logger='mlflow'"),
+        ("eval_every", -1, "eval_every=-1"),
+        ("predict.w", 0, "predict.w=0"),
     ],
 )
 def test_bad_training_config_is_named(key, value, msg):
@@ -94,6 +100,8 @@ def test_two_episode_training_run(tmp_path, algo):
         "batch_size=16",
         "frames_per_batch=10",
         "env.num_obstacles=0",
+        "eval_every=1",
+        "eval_episodes=2",
         cwd=tmp_path,
     )
     assert out.returncode == 0, out.stderr
@@ -101,9 +109,12 @@ def test_two_episode_training_run(tmp_path, algo):
     assert lines[0].startswith("episode,reward") and len(lines) >= 3
     last = dict(zip(lines[0].split(","), lines[-1].split(","), strict=True))
     assert last["loss_value"] != "nan" and last["loss_actor"] != "nan"  # updates really ran
-    for name in ("actor.pt", "critic.pt", "training.png", "checkpoint.pt"):
+    for name in ("actor.pt", "critic.pt", "training.png", "checkpoint.pt", "timing.json"):
         assert (tmp_path / name).stat().st_size > 0
     assert not list(tmp_path.glob("*.tmp"))
+    evals = (tmp_path / "eval.csv").read_text().splitlines()
+    assert evals[0].startswith("episode,coverage") and [r.split(",")[0] for r in evals[1:]] == ["1", "2"]
+    assert "env + transforms + GP" in out.stdout
 
 
 TINY = ["env.max_steps=30", "warmup_frames=32", "batch_size=16", "frames_per_batch=10", "checkpoint_every=1"]
@@ -117,7 +128,7 @@ def test_sigkill_then_resume_finishes_the_episodes(tmp_path):
     import sys
     import time
 
-    from uav_torchrl.train import load_checkpoint
+    from uav_torchrl.algos import load_checkpoint
 
     first, second = tmp_path / "first", tmp_path / "second"
     first.mkdir()
@@ -146,14 +157,116 @@ def test_sigkill_then_resume_finishes_the_episodes(tmp_path):
     rows = (second / "episodes.csv").read_text().splitlines()[1:]
     assert len(rows) == 6
     assert [int(r.split(",")[0]) for r in rows] == [1, 2, 3, 4, 5, 6]
-    assert len(load_checkpoint(second / "checkpoint.pt", "ddpg")["rows"]) == 6
+    final = load_checkpoint(second / "checkpoint.pt", "ddpg")
+    assert len(final["rows"]) == 6
+    assert final["gp_data"]["w"] == 20 and "x" in final["predictor"]  # the GP state travels with it
+
+
+def test_checkpoint_holds_the_gp_data_and_resume_restores_them(tmp_path):
+    from uav_torchrl.algos import load_checkpoint
+    from uav_torchrl.train import train
+
+    # no updates (warm-up never reached): the prior-initialised KbDDPG actor tracks, the GP collects data
+    over = {"env.max_steps": 300, "env.size": 50, "env.num_obstacles": 0, "env.num_occlusions": 0, "predict.refit_every": 1, "warmup_frames": 10**5}
+    over.update({"eval_every": 0, "progress": False, "logger": "none", "episodes": 3, "checkpoint_every": 3})
+    train(cfg_for(**over), tmp_path / "a")
+    first = load_checkpoint(tmp_path / "a" / "checkpoint.pt", "kbddpg")
+    assert len(first["gp_data"]["episodes"]) >= 1 and first["predictor"]["x"] is not None
+    over.update({"episodes": 4, "resume": str(tmp_path / "a" / "checkpoint.pt")})
+    train(cfg_for(**over), tmp_path / "b")
+    second = load_checkpoint(tmp_path / "b" / "checkpoint.pt", "kbddpg")
+    assert len(second["rows"]) == 4
+    kept = len(first["gp_data"]["episodes"])
+    for a, b in zip(first["gp_data"]["episodes"], second["gp_data"]["episodes"][:kept], strict=True):
+        assert torch.equal(a.nan_to_num(7.0), b.nan_to_num(7.0))
+
+
+@pytest.mark.slow
+def test_resume_with_another_config_names_the_key_and_keeps_the_checkpoint(tmp_path):
+    first, second = tmp_path / "first", tmp_path / "second"
+    first.mkdir()
+    second.mkdir()
+    assert run_module("uav_torchrl.train", "algo=ddpg", "episodes=1", *TINY, cwd=first).returncode == 0
+    ckpt = first / "checkpoint.pt"
+    before = ckpt.read_bytes()
+    out = run_module(
+        "uav_torchrl.train", "algo=ddpg", "episodes=2", *TINY, "env.alpha=0.03", f"resume={ckpt}", cwd=second
+    )
+    assert out.returncode != 0
+    assert "env.alpha=0.015" in out.stderr and "0.03" in out.stderr
+    assert ckpt.read_bytes() == before and not (second / "checkpoint.pt").exists()
+
+
+def test_check_same_config_names_the_first_differing_key():
+    from uav_torchrl.algos import check_same_config
+
+    saved = {
+        "config": {"algo": {"name": "kbddpg", "lr_actor": 5e-4}, "env": {"size": 125}, "state": {}, "predict": None}
+    }
+    check_same_config(saved, saved["config"], "c.pt")
+    now = {"algo": {"name": "kbddpg", "lr_actor": 1e-3}, "env": {"size": 125}, "state": {}, "predict": None}
+    with pytest.raises(ValueError, match=r"resume='c.pt'.*algo.lr_actor=0.0005, this run has 0.001"):
+        check_same_config(saved, now, "c.pt")
+    with pytest.raises(ValueError, match=r"predict=None"):
+        check_same_config(saved, {**saved["config"], "predict": {"w": 20}}, "c.pt")
+
+
+def test_actor_delay_updates_the_critic_only():
+    env = make_env(EnvConfig(max_steps=20), None, num_envs=4, seed=0)
+    actor, critic = make_actor(ALGO, env), make_critic(ALGO, env)
+    loss, updater = make_loss(actor, critic, 0.99, 0.005)
+    batch = env.rollout(20, PriorPolicy(), break_when_any_done=False).reshape(-1)
+    opt_a = torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), lr=1e-2)
+    opt_c = torch.optim.Adam(loss.value_network_params.flatten_keys().values(), lr=1e-2)
+    actor_before = copy.deepcopy(list(loss.actor_network_params.flatten_keys().values()))
+    critic_before = copy.deepcopy(list(loss.value_network_params.flatten_keys().values()))
+    update(loss, updater, opt_a, opt_c, batch.clone(), None, 0.0, train_actor=False)
+    actor_after = list(loss.actor_network_params.flatten_keys().values())
+    critic_after = list(loss.value_network_params.flatten_keys().values())
+    assert all(torch.equal(a, b) for a, b in zip(actor_before, actor_after, strict=True))
+    assert any(not torch.equal(a, b) for a, b in zip(critic_before, critic_after, strict=True))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("logger,pattern", [("tensorboard", "**/events.out.tfevents.*"), ("wandb", "**/offline-run-*")])
+def test_torchrl_loggers_write_their_files(tmp_path, logger, pattern):
+    out = run_module("uav_torchrl.train", "algo=ddpg", "episodes=1", *TINY, f"logger={logger}", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert list((tmp_path / "logs").glob(pattern)), sorted(str(p) for p in (tmp_path / "logs").rglob("*"))[:20]
+
+
+@pytest.mark.slow
+def test_multirun_sweep_with_the_joblib_launcher(tmp_path):
+    import subprocess
+    import sys
+
+    cmd = [
+        sys.executable,
+        "-m",
+        "uav_torchrl.train",
+        "--multirun",
+        "hydra/launcher=joblib",
+        "hydra.launcher.n_jobs=2",
+        f"hydra.sweep.dir={tmp_path}",
+        "algo=ddpg",
+        "episodes=1",
+        "env.alpha=0.01,0.02",
+        "progress=false",
+        *TINY,
+    ]
+    out = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    for job, alpha in ((0, 0.01), (1, 0.02)):
+        assert (tmp_path / str(job) / "episodes.csv").read_text().count("\n") == 2
+        assert f"alpha: {alpha}" in (tmp_path / str(job) / ".hydra" / "config.yaml").read_text()
 
 
 def test_bad_checkpoints_are_refused(tmp_path):
-    from uav_torchrl.train import load_checkpoint, save_checkpoint
+    from uav_torchrl.algos import load_checkpoint, save_checkpoint
+    from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT
 
     good = tmp_path / "c.pt"
-    save_checkpoint(good, {"format": 1, "algo": "ddpg", "rows": []})
+    save_checkpoint(good, {"format": CHECKPOINT_FORMAT, "algo": "ddpg", "rows": []})
     assert load_checkpoint(good, "ddpg")["algo"] == "ddpg"
     with pytest.raises(ValueError, match="not 'kbddpg'"):
         load_checkpoint(good, "kbddpg")

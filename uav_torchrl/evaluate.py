@@ -19,10 +19,11 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
+from uav_torchrl.algos import TrainedAgent, agent_from_checkpoint
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.experiments.episodes import EPISODE_METRICS, run_batch
 from uav_torchrl.experiments.stats import mean_ci, proportion_ci
-from uav_torchrl.policies import checkpoint_policy, make_policy
+from uav_torchrl.policies import make_policy
 from uav_torchrl.validation import integer_at_least
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
@@ -40,17 +41,21 @@ def evaluate_policy(
     pictures: int = 0,
     progress: bool = False,
     checkpoint: str | None = None,
+    agent: TrainedAgent | None = None,
 ) -> tuple[dict[str, dict[str, float]], dict[str, torch.Tensor]]:
     """Run ``episodes`` episodes of ``policy_name``; returns (summary with 95% CIs, per-episode metrics).
 
     The suite is batch ``b`` of ``batch_size`` worlds seeded ``suite_seed + b``: maps, starts and target
     paths depend only on the seed (the env draws its random numbers in a fixed order), so policies
-    are compared on the same worlds.
+    are compared on the same worlds. A trained ``agent`` (or the one in ``checkpoint``) runs behind the
+    state extraction and GP fill it was trained with.
     """
     episodes, batch_size = integer_at_least("episodes", episodes), integer_at_least("batch_size", batch_size)
     # a bad checkpoint or an unknown name fails before any work; a trained actor is stateless and
     # loaded once, the named baselines are built per batch (the random walk is seeded per batch)
-    trained = checkpoint_policy(checkpoint, env_config) if checkpoint is not None else None
+    if checkpoint is not None:
+        agent = agent_from_checkpoint(checkpoint, env_config)
+    trained = agent.policy(env_config) if agent is not None else None
     if trained is None:
         make_policy(policy_name, env_config)
     per: dict[str, list[torch.Tensor]] = {k: [] for k in EPISODE_METRICS}
@@ -59,6 +64,8 @@ def evaluate_policy(
     for b in range(batches):
         n = min(batch_size, episodes - b * batch_size)
         env = UAVSearchTrackEnv(env_config, num_envs=n, seed=suite_seed + b)
+        if agent is not None:
+            env = agent.wrap(env)
         policy = trained if trained is not None else make_policy(policy_name, env_config, k_p=k_p, seed=suite_seed + b)
         m = run_batch(
             env,

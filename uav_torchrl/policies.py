@@ -10,24 +10,6 @@ from uav_torchrl.envs import EnvConfig
 POLICIES = ("prior", "cpp", "random_walk", "straight")
 
 
-def checkpoint_policy(path: str, env_config: EnvConfig) -> TensorDictModuleBase:
-    """The trained actor of a training checkpoint, behind the state extraction it was trained with."""
-    from tensordict.nn import TensorDictSequential
-
-    from uav_torchrl.algos import make_actor, make_env
-    from uav_torchrl.train import load_checkpoint
-    from uav_torchrl.transforms import make_state_transforms
-
-    state = load_checkpoint(path, None, key="checkpoint")
-    env = make_env(env_config, state["state_config"], num_envs=1, seed=0)  # for the specs only
-    actor = make_actor(state["algo_config"], env)
-    try:
-        actor.load_state_dict(state["actor"])
-    except RuntimeError as err:
-        raise ValueError(f"checkpoint={path!r}: the actor does not fit this env ({err})") from err
-    return TensorDictSequential(make_state_transforms(env_config, state["state_config"]), actor)
-
-
 def make_policy(name: str, env_config: EnvConfig, k_p: float = 10.0, seed: int = 0) -> TensorDictModuleBase:
     """``prior`` (omega = phi_g - k_p phi_o), ``cpp`` (coverage path planner), ``random_walk``,
     ``straight`` (omega = 0)."""

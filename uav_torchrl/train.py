@@ -9,11 +9,10 @@ the soft target update), and log one CSV row per finished episode. Writes ``epis
 from __future__ import annotations
 
 import csv
+import json
 import math
-import os
 import time
 from pathlib import Path
-from typing import Any
 
 import hydra
 import torch
@@ -21,11 +20,25 @@ from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from tqdm import tqdm
 
-from uav_torchrl.algos import check_algo, make_actor, make_critic, make_env, make_exploration, make_loss
+from uav_torchrl.algos import (
+    TrainedAgent,
+    check_algo,
+    check_same_config,
+    load_checkpoint,
+    make_actor,
+    make_critic,
+    make_env,
+    make_exploration,
+    make_loss,
+    save_checkpoint,
+)
+from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT
 from uav_torchrl.algos.factory import OBS
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
+from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor, predict_config
 from uav_torchrl.validation import integer_at_least, positive_number
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
@@ -41,6 +54,8 @@ LOG_FIELDS = (
     "loss_actor",
     "env_steps_per_s",
 )
+EVAL_FIELDS = ("coverage", "search_success_rate", "tracking_steps", "collision_rate", "episode_reward")
+LOGGERS = ("csv", "tensorboard", "wandb", "none")
 
 
 def validate(cfg: DictConfig) -> None:
@@ -54,6 +69,14 @@ def validate(cfg: DictConfig) -> None:
     integer_at_least("warmup_frames", cfg.warmup_frames, minimum=0)
     integer_at_least("updates_per_frame", cfg.updates_per_frame, minimum=0)
     integer_at_least("checkpoint_every", cfg.checkpoint_every)
+    integer_at_least("eval_every", cfg.eval_every, minimum=0)
+    integer_at_least("eval_episodes", cfg.eval_episodes)
+    integer_at_least("algo.actor_delay_frames", cfg.algo.get("actor_delay_frames", 0), minimum=0)
+    if str(cfg.logger) not in LOGGERS:
+        raise ValueError(f"logger={cfg.logger!r}: unknown logger, expected one of {LOGGERS}")
+    if cfg.use_predictor:  # builds (does not fit) the predictor: its keys are checked there
+        p = predict_config(cfg.predict)
+        make_fill(make_predictor(p), AccelerationDataset(p["w"], p["m"], p["max_episodes"]), p)
     if cfg.batch_size > cfg.buffer_size:
         raise ValueError(f"batch_size={cfg.batch_size}: larger than buffer_size={cfg.buffer_size}")
     for key in ("lr_actor", "lr_critic", "tau", "gamma"):
@@ -67,36 +90,20 @@ def collect_demonstrations(env, episodes: int, max_frames: int) -> TensorDictBas
     return data.reshape(-1)[:max_frames]
 
 
-CHECKPOINT_FORMAT = 1
-
-
-def save_checkpoint(path: Path, state: dict[str, Any]) -> None:
-    """Write atomically (temp file + rename): an interrupted run never leaves a half-written checkpoint."""
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(state, tmp)
-    os.replace(tmp, path)
-
-
-def load_checkpoint(path: str | Path, algo_name: str | None, key: str = "resume") -> dict[str, Any]:
-    """A checkpoint written by :func:`train`; one ValueError naming ``key`` if it is unreadable,
-    truncated or (``algo_name`` given) from another algorithm."""
-    try:
-        state = torch.load(path, weights_only=False)
-    except Exception as err:  # truncated, not a torch file, missing
-        raise ValueError(f"{key}={str(path)!r}: corrupt or unreadable checkpoint ({err})") from err
-    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
-        raise ValueError(f"{key}={str(path)!r}: not a uav_torchrl training checkpoint")
-    if algo_name is not None and state["algo"] != algo_name:
-        raise ValueError(f"{key}={str(path)!r}: checkpoint of algo {state['algo']!r}, not {algo_name!r}")
-    return state
-
-
 def update(
-    loss, updater, opt_actor, opt_critic, batch: TensorDictBase, demo: TensorDictBase | None, bc_weight: float
+    loss,
+    updater,
+    opt_actor,
+    opt_critic,
+    batch: TensorDictBase,
+    demo: TensorDictBase | None,
+    bc_weight: float,
+    train_actor: bool = True,
 ) -> dict[str, float]:
     """One DDPG update (critic and actor, then the soft target update); DDPGfD adds a behaviour-cloning
     term on the demonstration part of the batch. The actor loss sees the critic detached (DDPGLoss) and
-    the critic loss uses the target actor, so the summed backward gives each its own gradient."""
+    the critic loss uses the target actor, so the summed backward gives each its own gradient.
+    ``train_actor=False`` updates the critic only (the actor-delay warm-up)."""
     if demo is not None:  # collector data carry extra keys (trajectory ids): keep the shared ones
         keys = sorted(set(batch.keys(True, True)) & set(demo.keys(True, True)), key=str)
         batch = torch.cat((batch.select(*keys), demo.select(*keys)), dim=0)
@@ -109,20 +116,63 @@ def update(
     # same storage), so an in-place critic step first would invalidate its graph
     opt_critic.zero_grad()
     opt_actor.zero_grad()
-    (out["loss_value"] + actor_loss).backward()
+    (out["loss_value"] + actor_loss if train_actor else out["loss_value"]).backward()
     opt_critic.step()
-    opt_actor.step()
+    if train_actor:
+        opt_actor.step()
     updater.step()
     return {"loss_value": float(out["loss_value"].detach()), "loss_actor": float(actor_loss.detach())}
 
 
+def make_logger(cfg: DictConfig, out: Path):
+    """The TorchRL logger named by ``logger`` (None for ``none``); wandb runs offline unless
+    ``wandb_online``. A missing optional package is one ValueError naming the key."""
+    kind = str(cfg.logger)
+    if kind == "none":
+        return None
+    from torchrl.record.loggers import get_logger
+
+    try:
+        return get_logger(
+            kind,
+            logger_name=str(out / "logs"),
+            experiment_name=f"{cfg.algo.name}_seed{cfg.seed}",
+            wandb_kwargs={"offline": not bool(cfg.wandb_online), "project": "uav-torchrl"},
+        )
+    except (ImportError, ModuleNotFoundError) as err:
+        hint = "pip install 'uav-torchrl[logging]'"
+        raise ValueError(f"logger={kind!r}: needs an optional package: {hint} ({err})") from err
+
+
+class _Stopwatch:
+    """Seconds spent inside a module's forward (forward hooks): the policy's share of collection."""
+
+    def __init__(self, module: torch.nn.Module) -> None:
+        self.seconds, self._t = 0.0, 0.0
+        module.register_forward_pre_hook(lambda *_: self._start())
+        module.register_forward_hook(lambda *_: self._stop())
+
+    def _start(self) -> None:
+        self._t = time.perf_counter()
+
+    def _stop(self) -> None:
+        self.seconds += time.perf_counter() - self._t
+
+
 def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
-    """Run the configured training; returns the per-episode log rows."""
+    """Run the configured training (Algorithm 1); returns the per-episode log rows."""
     validate(cfg)
     algo = cfg.algo
     torch.manual_seed(int(cfg.seed))
     env_config = EnvConfig.from_any(cfg.env)
-    env = make_env(env_config, OmegaConf.to_container(cfg.state), int(cfg.num_envs), int(cfg.seed))
+    config = {k: OmegaConf.to_container(cfg[k], resolve=True) for k in ("algo", "env", "state")}
+    config["predict"] = predict_config(cfg.predict) if cfg.use_predictor else None
+    fill = None
+    if config["predict"] is not None:  # Sec 3.3: GP fill, refitted between episodes on the data so far
+        p = config["predict"]
+        fill = make_fill(make_predictor(p, int(cfg.seed)), AccelerationDataset(p["w"], p["m"], p["max_episodes"]), p)
+    n = int(cfg.num_envs)
+    env = make_env(env_config, config["state"], n, int(cfg.seed), fill)
     actor, critic = make_actor(algo, env), make_critic(algo, env)
     loss, updater = make_loss(actor, critic, float(algo.gamma), float(algo.tau))
     explore = make_exploration(actor, env, algo)
@@ -138,11 +188,13 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
         buffer = TensorDictReplayBuffer(
             storage=LazyTensorStorage(int(cfg.buffer_size)), batch_size=int(cfg.batch_size) - n_demo
         )
-    n = int(cfg.num_envs)
     rows: list[dict[str, float]] = []
-    frames = 0
-    if cfg.get("resume"):  # networks, targets, optimisers, buffers, noise, RNG states, episode log
-        state = load_checkpoint(cfg.resume, str(algo.name))
+    evals: list[dict[str, float]] = []
+    frames, updates = 0, 0
+    if cfg.get("resume"):  # networks, targets, optimisers, buffers, GP data, noise, RNG states, logs
+        path = str(cfg.resume)
+        state = load_checkpoint(path, str(algo.name))
+        check_same_config(state, config, path)
         try:
             loss.load_state_dict(state["loss"])
             opt_actor.load_state_dict(state["opt_actor"])
@@ -151,21 +203,39 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
             if demos is not None:
                 demos.load_state_dict(state["demos"])
             explore[1].load_state_dict(state["noise"])
+            if fill is not None:
+                fill.dataset = AccelerationDataset.from_state_dict(state["gp_data"])
+                fill.predictor.load_state_dict(state["predictor"])
+                fill._since_fit = int(state["gp_since_fit"])
         except (RuntimeError, KeyError, ValueError, TypeError) as err:
-            raise ValueError(f"resume={str(cfg.resume)!r}: checkpoint does not fit this config ({err})") from err
-        rows, frames = list(state["rows"]), int(state["frames"])
+            raise ValueError(f"resume={path!r}: checkpoint does not fit this config ({err})") from err
+        rows, evals, frames, updates = list(state["rows"]), list(state["evals"]), int(state["frames"]), state["updates"]
         torch.set_rng_state(state["rng"])
         env.base_env._generator.set_state(state["env_rng"])
         env.reset()  # resume at an episode boundary: unfinished episodes of the killed run are dropped
-    collector = Collector(env, explore, frames_per_batch=int(cfg.frames_per_batch), total_frames=-1)
+        if fill is not None:  # that reset committed the killed run's unfinished episodes: drop them
+            fill.dataset = AccelerationDataset.from_state_dict(state["gp_data"])
+            fill._since_fit = int(state["gp_since_fit"])
+    collector = Collector(
+        env, explore, frames_per_batch=int(cfg.frames_per_batch), total_frames=-1, auto_register_policy_transforms=False
+    )
+    policy_clock = _Stopwatch(explore)
+    logger = make_logger(cfg, out)
     ret, track = torch.zeros(n), torch.zeros(n)
     out.mkdir(parents=True, exist_ok=True)
-    log_path = out / "episodes.csv"
+    log_path, eval_path = out / "episodes.csv", out / "eval.csv"
     with open(log_path, "w", newline="") as f:  # rewritten from the (resumed) log: never half a row
         writer = csv.writer(f)
         writer.writerow(LOG_FIELDS)
         writer.writerows([r[k] for k in LOG_FIELDS] for r in rows)
+    eval_fields = ("episode", *(f"{k}{s}" for k in EVAL_FIELDS for s in ("", "_ci_low", "_ci_high")))
+    with open(eval_path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(eval_fields)
+        writer.writerows([r[k] for k in eval_fields] for r in evals)
     start, losses = time.perf_counter(), {"loss_value": math.nan, "loss_actor": math.nan}
+    clock = {"collect_s": 0.0, "update_s": 0.0, "eval_s": 0.0}
+    actor_from = int(cfg.warmup_frames) + int(algo.get("actor_delay_frames", 0))
 
     def checkpoint() -> None:
         save_checkpoint(
@@ -173,11 +243,11 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
             {
                 "format": CHECKPOINT_FORMAT,
                 "algo": str(algo.name),
+                "config": config,
                 "rows": rows,
+                "evals": evals,
                 "frames": frames,
-                "algo_config": OmegaConf.to_container(algo, resolve=True),
-                "state_config": OmegaConf.to_container(cfg.state, resolve=True),
-                "env_config": OmegaConf.to_container(cfg.env, resolve=True),
+                "updates": updates,
                 "actor": actor.state_dict(),
                 "loss": loss.state_dict(),
                 "opt_actor": opt_actor.state_dict(),
@@ -185,22 +255,54 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
                 "buffer": buffer.state_dict(),
                 "demos": demos.state_dict() if demos is not None else None,
                 "noise": explore[1].state_dict(),
+                "predictor": fill.predictor.state_dict() if fill is not None else None,
+                "gp_data": fill.dataset.state_dict() if fill is not None else None,
+                "gp_since_fit": fill._since_fit if fill is not None else 0,
                 "rng": torch.get_rng_state(),
                 "env_rng": env.base_env._generator.get_state(),
             },
         )
 
-    for data in collector:
-        data = data.reshape(n, -1)
+    def evaluate_now() -> None:
+        """Fixed evaluation suite (uav_torchrl.evaluate) on the current deterministic actor."""
+        from uav_torchrl.evaluate import evaluate_policy
+
+        t0 = time.perf_counter()
+        agent = TrainedAgent(
+            actor, config["state"], config["predict"], fill.predictor.state_dict() if fill is not None else None
+        )
+        summary, _ = evaluate_policy(
+            "trained", env_config, int(cfg.eval_episodes), suite_seed=int(cfg.eval_suite_seed), agent=agent
+        )
+        row: dict[str, float] = {"episode": len(rows)}
+        for k in EVAL_FIELDS:
+            row[k], row[f"{k}_ci_low"], row[f"{k}_ci_high"] = (summary[k][s] for s in ("mean", "ci_low", "ci_high"))
+            if logger is not None:
+                logger.log_scalar(f"eval/{k}", row[k], step=len(rows))
+        evals.append(row)
+        with open(eval_path, "a", newline="") as f:
+            csv.writer(f).writerow([row[k] for k in eval_fields])
+        clock["eval_s"] += time.perf_counter() - t0
+
+    bar = tqdm(total=int(cfg.episodes), initial=len(rows), desc=f"train {algo.name}", disable=not cfg.progress)
+    iterator = iter(collector)
+    while len(rows) < int(cfg.episodes):
+        t0 = time.perf_counter()
+        data = next(iterator).reshape(n, -1)
+        t1 = time.perf_counter()
+        clock["collect_s"] += t1 - t0
         buffer.extend(data.reshape(-1))
         frames += data.numel()
         explore[1].step(data.numel())
         if len(buffer) >= max(int(cfg.warmup_frames), int(cfg.batch_size)):
+            bc = float(algo.get("bc_weight", 0.0))
             for _ in range(data.numel() * int(cfg.updates_per_frame)):
                 demo = demos.sample(n_demo) if demos is not None else None
                 losses = update(
-                    loss, updater, opt_actor, opt_critic, buffer.sample(), demo, float(algo.get("bc_weight", 0.0))
+                    loss, updater, opt_actor, opt_critic, buffer.sample(), demo, bc, train_actor=frames >= actor_from
                 )
+                updates += 1
+        clock["update_s"] += time.perf_counter() - t1
         nxt = data["next"]
         for t in range(data.shape[1]):  # episode bookkeeping, one column of steps at a time
             ret += nxt["reward"][:, t, 0]
@@ -218,19 +320,37 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
                     "env_steps_per_s": frames / max(time.perf_counter() - start, 1e-9),
                 }
                 rows.append(row)
+                bar.update(1)
                 ret[w], track[w] = 0.0, 0.0
                 with open(log_path, "a", newline="") as f:
                     csv.writer(f).writerow([row[k] for k in LOG_FIELDS])
+                if logger is not None:
+                    for k in LOG_FIELDS[1:]:
+                        logger.log_scalar(f"train/{k}", row[k], step=len(rows))
+                if int(cfg.eval_every) and len(rows) % int(cfg.eval_every) == 0:
+                    evaluate_now()
                 if len(rows) % int(cfg.checkpoint_every) == 0:
                     checkpoint()
-        if len(rows) >= int(cfg.episodes):
-            break
+    bar.close()
     collector.shutdown()
     checkpoint()
     for name, module in (("actor.pt", actor), ("critic.pt", critic)):
         tmp = out / (name + ".tmp")
         torch.save(module.state_dict(), tmp)
         tmp.replace(out / name)  # atomic: never a half-written network
+    wall = time.perf_counter() - start
+    env_s = clock["collect_s"] - policy_clock.seconds
+    timing = {
+        "wall_s": wall,
+        "env_transforms_gp_s": env_s,
+        "policy_inference_s": policy_clock.seconds,
+        "update_s": clock["update_s"],
+        "eval_s": clock["eval_s"],
+        "env_share_of_training": env_s / max(wall - clock["eval_s"], 1e-9),
+        "frames": frames,
+        "updates": updates,
+    }
+    (out / "timing.json").write_text(json.dumps(timing, indent=2))
     plot_training(rows, out / "training.png", str(algo.name))
     return rows
 
@@ -273,7 +393,12 @@ def main(cfg: DictConfig) -> None:
     print(f"algo={cfg.algo.name} episodes={len(rows)}")
     for k in ("reward", "collision", "tracking_steps"):
         print(f"  {k:15s} first {mean(first, k):9.2f}   last {mean(last, k):9.2f}")
-    print(f"wrote {out}/episodes.csv, actor.pt, critic.pt, training.png")
+    timing = json.loads((out / "timing.json").read_text())
+    print(
+        f"  wall {timing['wall_s']:.0f} s; env + transforms + GP {100 * timing['env_share_of_training']:.1f}% of the"
+        f" training time (updates {timing['update_s']:.0f} s, evaluation {timing['eval_s']:.0f} s)"
+    )
+    print(f"wrote {out}/episodes.csv, eval.csv, timing.json, actor.pt, critic.pt, training.png")
 
 
 if __name__ == "__main__":

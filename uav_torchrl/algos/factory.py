@@ -14,6 +14,7 @@ import torch
 from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
 from torchrl.envs import TransformedEnv
+from torchrl.envs.transforms import Transform
 from torchrl.modules import MLP, AdditiveGaussianModule, ValueOperator
 from torchrl.objectives import DDPGLoss, SoftUpdate
 
@@ -32,10 +33,16 @@ def check_algo(name: str) -> str:
     return name
 
 
-def make_env(env_config: EnvConfig, state: Mapping[str, Any] | None, num_envs: int, seed: int) -> TransformedEnv:
-    """The batched env with the Sec 3.1 state extraction appended."""
+def make_env(
+    env_config: EnvConfig,
+    state: Mapping[str, Any] | None,
+    num_envs: int,
+    seed: int,
+    predictor_fill: Transform | None = None,
+) -> TransformedEnv:
+    """The batched env with the Sec 3.1 state extraction (after the Sec 3.3 GP fill, if given) appended."""
     base = UAVSearchTrackEnv(env_config, num_envs=num_envs, seed=seed)
-    return TransformedEnv(base, make_state_transforms(env_config, state))
+    return TransformedEnv(base, make_state_transforms(env_config, state, predictor_fill))
 
 
 class _Clamp(nn.Module):

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import torch
 from tensordict import TensorDictBase
+from torchrl.envs import EnvBase
 
-from uav_torchrl.envs import UAVSearchTrackEnv
 from uav_torchrl.validation import integer_at_least
 from uav_torchrl.viz import save_episode_picture
 
@@ -28,7 +28,7 @@ EPISODE_METRICS = (
 
 @torch.no_grad()
 def run_batch(
-    env: UAVSearchTrackEnv,
+    env: EnvBase,
     policy: Callable[[TensorDictBase], TensorDictBase],
     relocalise_window: int = 20,
     picture_dir: Path | None = None,

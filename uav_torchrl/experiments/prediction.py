@@ -24,7 +24,8 @@ from torchrl.envs import TransformedEnv
 
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
-from uav_torchrl.predict import AccelerationDataset, GPAccelerationPredictor, TargetPredictorFill
+from uav_torchrl.predict import AccelerationDataset, GPAccelerationPredictor
+from uav_torchrl.predict.factory import make_fill, make_predictor, predict_config
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent.parent / "conf")
 PAPER_TABLE2 = {
@@ -35,45 +36,6 @@ PAPER_TABLE2 = {
     1000: (0.935, 3.479),
     1500: (0.937, 3.470),
 }
-PREDICT_KEYS = (
-    "w",
-    "m",
-    "m_max",
-    "max_episodes",
-    "sigma_thresh",
-    "lengthscale",
-    "noise",
-    "learn_subset",
-    "learn_iters",
-    "fit_pairs",
-    "refit_every",
-    "accel_window",
-    "velocity_window",
-)
-
-
-def make_predictor(p: dict[str, Any], seed: int = 0) -> GPAccelerationPredictor:
-    return GPAccelerationPredictor(
-        p["w"], p["m"], p["lengthscale"], p["noise"], p["learn_subset"], p["learn_iters"], p["fit_pairs"], seed
-    )
-
-
-def make_fill(
-    predictor: GPAccelerationPredictor, dataset: AccelerationDataset, p: dict[str, Any], **kw: Any
-) -> TargetPredictorFill:
-    """The mode-switch transform from ``conf/predict`` keys ``p``."""
-    return TargetPredictorFill(
-        predictor,
-        dataset,
-        m_max=p["m_max"],
-        sigma_thresh=p["sigma_thresh"],
-        fit_pairs=p["fit_pairs"],
-        velocity_window=p["velocity_window"],
-        accel_window=p["accel_window"],
-        **kw,
-    )
-
-
 @torch.no_grad()
 def collect_dataset(
     env_config: EnvConfig, p: dict[str, Any], worlds: int, min_pairs: int, seed: int
@@ -228,7 +190,7 @@ def run_table2(cfg: DictConfig, out: Path) -> list[dict[str, Any]]:
     """Every row of Table 2 for the configured profile; writes table2.json/.md and figure5.png."""
     prof = cfg.profiles[cfg.profile]
     env_config = EnvConfig.from_any(cfg.env)
-    p = {k: cfg.predict[k] for k in PREDICT_KEYS}
+    p = predict_config(cfg.predict)
     sizes = [int(s) for s in prof.sizes]
     for s in sizes:
         if s < 0:

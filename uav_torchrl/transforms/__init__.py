@@ -15,7 +15,10 @@ STATE_DEFAULTS: dict[str, Any] = {"w0": 1, "d": 4, "u": 3, "num_windows": 12, "n
 
 
 def make_state_transforms(
-    env_config: EnvConfig, state: Mapping[str, Any] | None = None, predictor_fill: Transform | None = None
+    env_config: EnvConfig,
+    state: Mapping[str, Any] | None = None,
+    predictor_fill: Transform | None = None,
+    predicted: bool | None = None,
 ) -> Compose:
     """[GP fill ->] centring -> dynamic windows -> policy state, from ``state`` keys (``STATE_DEFAULTS``).
 
@@ -23,7 +26,8 @@ def make_state_transforms(
     every state entry is O(1); bearings stay in radians (the prior policy reads them unscaled). With a
     ``predictor_fill`` (:class:`uav_torchrl.predict.TargetPredictorFill`) the state's target entry is the
     prediction while the target is lost and its flag is ``target_known`` (seen or predicted): the
-    agent treats the predicted position as the true one (Sec 3.3).
+    agent treats the predicted position as the true one (Sec 3.3). ``predicted=True`` without a fill
+    builds the same state for an env that already carries the fill transform (evaluation).
     """
     cfg = dict(STATE_DEFAULTS)
     for key, val in (state or {}).items():
@@ -36,7 +40,9 @@ def make_state_transforms(
     windows = DynamicWindowAverage(cfg["w0"], cfg["d"], cfg["u"], cfg["num_windows"])
     history_scale = 1.0 / (env_config.uav_speed * env_config.dt * env_config.history_length) if norm else 1.0
     rho_scale = 1.0 / env_config.fov_radius if norm else 1.0
-    flag = "target_known" if predictor_fill is not None else "target_visible"
+    if predicted is None:
+        predicted = predictor_fill is not None
+    flag = "target_known" if predicted else "target_visible"
     keys = ("h_s", "obstacle_obs", "target_obs", "obstacle_visible", flag)
     policy_obs = PolicyObservation(cfg["num_windows"], history_scale=history_scale, rho_scale=rho_scale, in_keys=keys)
     first = [predictor_fill] if predictor_fill is not None else []

@@ -1,0 +1,102 @@
+"""Training checkpoints (atomic writes, config checks) and the trained agent they hold."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
+from torchrl.envs import EnvBase, TransformedEnv
+
+from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
+from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor
+from uav_torchrl.transforms import make_state_transforms
+
+CHECKPOINT_FORMAT = 2
+#: checkpoint entries that must equal the resuming run's config (the episode count may grow)
+CONFIG_SECTIONS = ("algo", "env", "state", "predict")
+
+
+def save_checkpoint(path: Path, state: dict[str, Any]) -> None:
+    """Write atomically (temp file + rename): an interrupted run never leaves a half-written checkpoint."""
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(state, tmp)
+    os.replace(tmp, path)
+
+
+def load_checkpoint(path: str | Path, algo_name: str | None, key: str = "resume") -> dict[str, Any]:
+    """A checkpoint written by :func:`uav_torchrl.train.train`; one ValueError naming ``key`` if it is
+    unreadable, truncated or (``algo_name`` given) from another algorithm."""
+    try:
+        state = torch.load(path, weights_only=False)
+    except Exception as err:  # truncated, not a torch file, missing
+        raise ValueError(f"{key}={str(path)!r}: corrupt or unreadable checkpoint ({err})") from err
+    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
+        raise ValueError(f"{key}={str(path)!r}: not a uav_torchrl training checkpoint (format {CHECKPOINT_FORMAT})")
+    if algo_name is not None and state["algo"] != algo_name:
+        raise ValueError(f"{key}={str(path)!r}: checkpoint of algo {state['algo']!r}, not {algo_name!r}")
+    return state
+
+
+def _first_difference(prefix: str, saved: Any, now: Any) -> tuple[str, Any, Any] | None:
+    if isinstance(saved, Mapping) and isinstance(now, Mapping):
+        for k in sorted(set(saved) | set(now), key=str):
+            diff = _first_difference(f"{prefix}.{k}", saved.get(k), now.get(k))
+            if diff is not None:
+                return diff
+        return None
+    return None if saved == now else (prefix, saved, now)
+
+
+def check_same_config(state: Mapping[str, Any], config: Mapping[str, Any], path: str, key: str = "resume") -> None:
+    """One ValueError naming the first config key whose value differs from the checkpoint's."""
+    for section in CONFIG_SECTIONS:
+        diff = _first_difference(section, state["config"].get(section), config.get(section))
+        if diff is not None:
+            name, saved, now = diff
+            raise ValueError(f"{key}={path!r}: checkpoint was trained with {name}={saved!r}, this run has {now!r}")
+
+
+@dataclass
+class TrainedAgent:
+    """A trained actor behind the state extraction (and GP fill) it was trained with."""
+
+    actor: TensorDictModule
+    state_config: Mapping[str, Any] | None
+    predict: Mapping[str, Any] | None = None  # conf/predict keys; None = trained without the predictor
+    predictor_state: Mapping[str, Any] | None = None
+
+    def wrap(self, env: UAVSearchTrackEnv) -> EnvBase:
+        """``env`` with the GP fill transform when the agent was trained with it (learning off)."""
+        if self.predict is None:
+            return env
+        p = self.predict
+        predictor = make_predictor(p)
+        if self.predictor_state is not None:
+            predictor.load_state_dict(dict(self.predictor_state))
+        return TransformedEnv(env, make_fill(predictor, AccelerationDataset(p["w"], p["m"]), p, learn=False))
+
+    def policy(self, env_config: EnvConfig) -> TensorDictModuleBase:
+        """State transforms followed by the actor, for the env returned by :meth:`wrap`."""
+        transforms = make_state_transforms(env_config, self.state_config, predicted=self.predict is not None)
+        return TensorDictSequential(transforms, self.actor)
+
+
+def agent_from_checkpoint(path: str, env_config: EnvConfig) -> TrainedAgent:
+    """The trained agent of a training checkpoint; one ValueError naming ``checkpoint`` if it does not fit."""
+    from uav_torchrl.algos.factory import make_actor, make_env
+
+    state = load_checkpoint(path, None, key="checkpoint")
+    cfg = state["config"]
+    env = make_env(env_config, cfg["state"], num_envs=1, seed=0)  # for the specs only
+    actor = make_actor(cfg["algo"], env)
+    try:
+        actor.load_state_dict(state["actor"])
+    except RuntimeError as err:
+        raise ValueError(f"checkpoint={path!r}: the actor does not fit this env ({err})") from err
+    predict = cfg["predict"] if state.get("predictor") is not None else None
+    return TrainedAgent(actor, cfg["state"], predict, state.get("predictor"))
