@@ -223,6 +223,7 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     logger = make_logger(cfg, out)
     ret, track = torch.zeros(n), torch.zeros(n)
     out.mkdir(parents=True, exist_ok=True)
+    (out / "resolved_config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     log_path, eval_path = out / "episodes.csv", out / "eval.csv"
     with open(log_path, "w", newline="") as f:  # rewritten from the (resumed) log: never half a row
         writer = csv.writer(f)

@@ -12,5 +12,5 @@ critic_cells: [512, 512]    # Sec 4.1: 512 hidden units
 sigma_init: 0.3             # Gaussian exploration noise, annealed
 sigma_end: 0.05
 annealing_steps: 20000
-actor_delay_frames: 0        # critic-only updates for this many frames after warm-up
+actor_delay_frames: 5000     # critic-only updates for 10 episodes after warm-up: the actor stays the prior until the critic has learnt
 seed: 0

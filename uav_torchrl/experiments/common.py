@@ -1,0 +1,115 @@
+"""Shared plumbing of the figure experiments: profiles, the training config, trained agents, outputs.
+
+Every experiment writes to ``outputs/experiments/<name>/<profile>/<time>/``: its PNG figure(s), the data
+they are drawn from (CSV / JSON) and ``summary.json`` (numbers, paper reference, figure files), which
+:mod:`uav_torchrl.experiments.report` gathers.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+CONF = Path(__file__).resolve().parent.parent.parent / "conf"
+SUMMARY = "summary.json"
+
+
+def profile(cfg: DictConfig) -> DictConfig:
+    """The selected ``profiles[profile]`` block; one ValueError naming ``profile`` if it is unknown."""
+    if cfg.profile not in cfg.profiles:
+        raise ValueError(f"profile={cfg.profile!r}: expected one of {list(cfg.profiles)}")
+    return cfg.profiles[cfg.profile]
+
+
+def train_config(algo: str, env: Mapping[str, Any] | DictConfig, **overrides: Any) -> DictConfig:
+    """The training config ``python -m uav_torchrl.train algo=<algo>`` composes (conf/train.yaml and its
+    default groups), with ``env`` replaced and dotted ``overrides`` applied (for in-process training)."""
+    from uav_torchrl.algos import check_algo
+
+    check_algo(algo)
+    cfg = OmegaConf.load(CONF / "train.yaml")
+    for key in ("defaults", "hydra"):
+        cfg.pop(key)
+    cfg.env = OmegaConf.create(OmegaConf.to_container(env, resolve=True) if isinstance(env, DictConfig) else env)
+    cfg.state = OmegaConf.load(CONF / "state" / "default.yaml")
+    cfg.algo = OmegaConf.load(CONF / "algo" / f"{algo}.yaml")
+    cfg.predict = OmegaConf.load(CONF / "predict" / "default.yaml")
+    for key, val in overrides.items():
+        OmegaConf.update(cfg, key, val)
+    return cfg
+
+
+def train_agent(out: Path, algo: str, env: Mapping[str, Any] | DictConfig, **overrides: Any) -> Path:
+    """Train in-process into ``out`` (no progress bar, csv log only); returns its ``checkpoint.pt``."""
+    from uav_torchrl.train import train
+
+    overrides = {"progress": False, "logger": "none", "eval_every": 0, **overrides}
+    train(train_config(algo, env, **overrides), out)
+    return out / "checkpoint.pt"
+
+
+def atomic_write(path: Path, text: str) -> None:
+    """Temp file + rename: a crash never leaves a half-written result."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    with os.fdopen(fd, "w", newline="") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def write_csv(path: Path, header: Iterable[str], rows: Iterable[Iterable[Any]]) -> None:
+    lines = [",".join(header)]
+    lines += [",".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in row) for row in rows]
+    atomic_write(path, "\n".join(lines) + "\n")
+
+
+def save_figure(fig: Any, path: Path) -> Path:
+    """Save a matplotlib figure atomically and close it."""
+    import matplotlib.pyplot as plt
+
+    tmp = path.with_name(path.name + ".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+    return path
+
+
+def pyplot():
+    """matplotlib.pyplot on the Agg backend (no display needed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def write_summary(
+    out: Path,
+    name: str,
+    cfg: DictConfig,
+    figures: list[str],
+    data: list[str],
+    results: Mapping[str, Any],
+    paper: str,
+    verdict: str,
+) -> dict[str, Any]:
+    """``summary.json``: what the report shows for this experiment (figure/data files relative to ``out``)."""
+    summary = {
+        "experiment": name,
+        "profile": str(cfg.profile),
+        "figures": figures,
+        "data": data,
+        "results": dict(results),
+        "paper": paper,
+        "verdict": verdict,
+        "config": OmegaConf.to_container(cfg, resolve=True),
+    }
+    atomic_write(out / SUMMARY, json.dumps(summary, indent=2, default=float))
+    return summary
