@@ -113,3 +113,18 @@ def write_summary(
     }
     atomic_write(out / SUMMARY, json.dumps(summary, indent=2, default=float))
     return summary
+
+
+def agent_checkpoint(cfg: DictConfig, out: Path) -> str:
+    """``checkpoint`` if given (a training checkpoint.pt), else a KbDDPG agent trained in-process with the
+    profile's ``train`` block (episodes + dotted overrides) into ``out/agent``; its path either way."""
+    if cfg.get("checkpoint"):
+        from uav_torchrl.algos import load_checkpoint
+
+        load_checkpoint(cfg.checkpoint, None, key="checkpoint")  # a bad file fails before any work
+        return str(cfg.checkpoint)
+    block = profile(cfg).get("train")
+    if block is None:
+        raise ValueError(f"checkpoint=None: profile {cfg.profile!r} has no train block; pass checkpoint=PATH")
+    overrides = {"episodes": int(block.episodes), **OmegaConf.to_container(block.get("overrides", {}), resolve=True)}
+    return str(train_agent(out / "agent", str(block.get("algo", "kbddpg")), cfg.env, **overrides))

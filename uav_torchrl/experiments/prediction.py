@@ -36,6 +36,8 @@ PAPER_TABLE2 = {
     1000: (0.935, 3.479),
     1500: (0.937, 3.470),
 }
+
+
 @torch.no_grad()
 def collect_dataset(
     env_config: EnvConfig, p: dict[str, Any], worlds: int, min_pairs: int, seed: int

@@ -1,0 +1,21 @@
+# @package _global_
+# Figures 8 and 10: python -m uav_torchrl.experiments.fig8_10_search [profile=full] [checkpoint=PATH]
+defaults:
+  - /env: default
+  - _self_
+profile: quick
+checkpoint: null        # a training checkpoint.pt of the agent to test; null = train one with the profile's train block
+profiles:
+  quick:
+    speeds: [0.0, 0.5, 0.75]
+    episodes: 16
+    train: {episodes: 2, overrides: {env.max_steps: 100, warmup_frames: 100, predict.refit_every: 1}}
+  full:
+    speeds: [0.0, 0.25, 0.5, 0.75, 1.0, 1.5]
+    episodes: 200
+    train: {episodes: 30}
+curve_speeds: [0.5, 0.75]  # Fig 10 panels
+suite_seed: 2000
+hydra:
+  run:
+    dir: outputs/experiments/fig8_10_search/${profile}/${now:%Y-%m-%d_%H-%M-%S}
