@@ -12,4 +12,4 @@ event_horizon: 150      # steps simulated per occlusion event (events whose targ
 occlusion_radius: [4.0, 7.0]    # radius range of the scripted occlusion disc (cells): crossing takes <= 28 steps at speed 0.5
 hydra:
   run:
-    dir: outputs/prediction/${profile}/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/experiments/table2_prediction/${profile}/${now:%Y-%m-%d_%H-%M-%S}

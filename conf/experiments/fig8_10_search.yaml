@@ -8,7 +8,7 @@ checkpoint: null        # a training checkpoint.pt of the agent to test; null = 
 profiles:
   quick:
     speeds: [0.0, 0.5, 0.75]
-    episodes: 16
+    episodes: 8
     train: {episodes: 2, overrides: {env.max_steps: 100, warmup_frames: 100, predict.refit_every: 1}}
   full:
     speeds: [0.0, 0.25, 0.5, 0.75, 1.0, 1.5]

@@ -24,10 +24,15 @@ from torchrl.envs import TransformedEnv
 
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
+from uav_torchrl.experiments.common import write_summary
 from uav_torchrl.predict import AccelerationDataset, GPAccelerationPredictor
 from uav_torchrl.predict.factory import make_fill, make_predictor, predict_config
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent.parent / "conf")
+PAPER = (
+    "Table 2: re-localisation success 0.197 without prediction; 0.901 / 0.929 / 0.935 / 0.935 / 0.937 with "
+    "50 / 100 / 500 / 1000 / 1500 samples; mean prediction error 3.765 -> 3.470 cells."
+)
 PAPER_TABLE2 = {
     0: (0.197, None),
     50: (0.901, 3.765),
@@ -247,6 +252,20 @@ def run_table2(cfg: DictConfig, out: Path) -> list[dict[str, Any]]:
         lines.append(f"| {r['samples']} | {r['success_rate']:.3f} | {short:.3f} | {me} | {ps} | {pe} |")
     (out / "table2.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
+    fitted = [r for r in rows if r["samples"] > 0]
+    zero = [r for r in rows if r["samples"] == 0]
+    short = [r["success_rate_short_occlusions"] for r in fitted]
+    paper = [r["paper_success_rate"] for r in fitted if r["paper_success_rate"] is not None]
+    verdict = (
+        (f"0 samples: {zero[0]['success_rate']:.3f} (paper 0.197); " if zero else "")
+        + f"with data: success {min(r['success_rate'] for r in fitted):.2f}-"
+        f"{max(r['success_rate'] for r in fitted):.2f} overall, {min(short):.2f}-{max(short):.2f} on occlusions <= m_max (paper {min(paper):.2f}-{max(paper):.2f});"
+        f" mean error {fitted[0]['mean_error']:.2f} -> {fitted[-1]['mean_error']:.2f} cells (paper 3.77 -> 3.47)"
+        if fitted and paper
+        else "no fitted sizes in this profile"
+    )
+    figures = ["figure5.png"] if (out / "figure5.png").exists() else []
+    write_summary(out, "table2_prediction", cfg, figures, ["table2.json", "table2.md"], {"rows": rows}, PAPER, verdict)
     return rows
 
 

@@ -1,0 +1,24 @@
+# @package _global_
+# Figure 7: python -m uav_torchrl.experiments.fig7_alpha [profile=full] [sweep_dir=PATH]
+defaults:
+  - /env: default
+  - _self_
+profile: quick
+sweep_dir: null         # a `train --multirun env.alpha=... seed=...` sweep folder instead of training here
+algo: kbddpg            # the RL policy trained per alpha
+suite_seed: 3000
+profiles:
+  quick:
+    alphas: [0.005, 0.015, 0.03]
+    seeds: [0]
+    train_episodes: 2
+    episodes: 4
+    overrides: {env.max_steps: 60, warmup_frames: 50, batch_size: 32, frames_per_batch: 20}
+  full:
+    alphas: [0.005, 0.01, 0.015, 0.02, 0.03]
+    seeds: [0, 1, 2]
+    train_episodes: 100
+    episodes: 100
+hydra:
+  run:
+    dir: outputs/experiments/fig7_alpha/${profile}/${now:%Y-%m-%d_%H-%M-%S}

@@ -1,0 +1,137 @@
+"""Figure experiments: every quick profile end to end, the report (and its refusal of missing inputs),
+the statistics and helpers they share."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+
+import pytest
+import torch
+from conftest import run_module
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from uav_torchrl.experiments.report import EXPERIMENTS, build_report
+from uav_torchrl.experiments.stats import t_ci
+
+QUICK = {  # module -> experiment folder (each run writes <root>/<folder>/quick/run/)
+    "uav_torchrl.experiments.prediction": "table2_prediction",
+    "uav_torchrl.experiments.fig6_density": "fig6_density",
+    "uav_torchrl.experiments.fig7_alpha": "fig7_alpha",
+    "uav_torchrl.experiments.fig8_10_search": "fig8_10_search",
+    "uav_torchrl.experiments.fig9_targets": "fig9_targets",
+    "uav_torchrl.experiments.fig11_12_training": "fig11_12_training",
+    "uav_torchrl.experiments.fig13_14_scenarios": "fig13_14_scenarios",
+}
+
+
+@pytest.fixture(scope="module")
+def quick_root(tmp_path_factory):
+    """Every experiment's quick profile, run once for the tests of this module."""
+    root = tmp_path_factory.mktemp("experiments")
+    for module, folder in QUICK.items():
+        run_dir = root / folder / "quick" / "run"
+        run_dir.mkdir(parents=True)
+        out = run_module(module, "profile=quick", cwd=run_dir)
+        assert out.returncode == 0, f"{module}: {out.stderr[-3000:]}"
+    return root
+
+
+@pytest.mark.slow
+def test_every_quick_profile_writes_figures_data_and_summary(quick_root):
+    assert {e[0] for e in EXPERIMENTS} == set(QUICK.values())
+    for folder in QUICK.values():
+        run_dir = quick_root / folder / "quick" / "run"
+        summary = json.loads((run_dir / "summary.json").read_text())
+        assert summary["experiment"] == folder and summary["profile"] == "quick"
+        assert summary["figures"] and summary["verdict"]
+        for f in summary["figures"] + summary["data"]:
+            assert (run_dir / f).stat().st_size > 0, f
+
+
+@pytest.mark.slow
+def test_report_renders_every_experiment_and_refuses_missing_inputs(quick_root, tmp_path):
+    report = build_report(quick_root, tmp_path / "report", ["full", "quick"])
+    text = report.read_text()
+    for folder, title, _ in EXPERIMENTS:
+        summary = json.loads((quick_root / folder / "quick" / "run" / "summary.json").read_text())
+        assert f"## {title}" in text and summary["verdict"] in text
+        for fig in summary["figures"]:
+            assert (tmp_path / "report" / f"{folder}_{fig}").exists()
+    # remove one figure: the strict report is refused (naming it) and the old report is left as it was
+    copy = tmp_path / "copy"
+    shutil.copytree(quick_root, copy)
+    (copy / "fig9_targets" / "quick" / "run" / "figure9.png").unlink()
+    with pytest.raises(ValueError, match=r"fig9_targets: .*figure9.png"):
+        build_report(copy, tmp_path / "report", ["full", "quick"])
+    assert report.read_text() == text
+    loose = build_report(copy, tmp_path / "loose", ["full", "quick"], strict=False).read_text()
+    assert "## Figure 9\n\nNot rendered: missing input(s)" in loose
+    assert not (tmp_path / "loose" / "fig9_targets_figure9.png").exists()
+    assert "![Figure 6" in loose  # the complete ones still are
+
+
+def test_report_with_no_results_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="table2_prediction: .*summary.json"):
+        build_report(tmp_path / "nothing", tmp_path / "report", ["full", "quick"])
+    assert not (tmp_path / "report" / "README.md").exists()
+
+
+def test_report_refuses_a_corrupt_summary(tmp_path):
+    run = tmp_path / "fig6_density" / "quick" / "x"
+    run.mkdir(parents=True)
+    (run / "summary.json").write_text("{not json")
+    with pytest.raises(ValueError, match="fig6_density: .*unreadable"):
+        build_report(tmp_path, tmp_path / "report", ["quick"])
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.floats(-100, 100), min_size=2, max_size=30))
+def test_t_interval_matches_scipy(values):
+    from scipy import stats
+
+    v = torch.tensor(values, dtype=torch.float64)
+    ci = t_ci(v)
+    n = len(values)
+    half = stats.t.ppf(0.975, n - 1) * float(v.std(unbiased=True)) / math.sqrt(n)
+    assert ci["n"] == n and math.isclose(ci["mean"], float(v.mean()), abs_tol=1e-9)
+    assert math.isclose(ci["ci_high"] - ci["mean"], half, rel_tol=2e-3, abs_tol=1e-9)
+
+
+def test_t_interval_edge_cases():
+    assert t_ci(torch.tensor([float("nan")]))["n"] == 0
+    one = t_ci(torch.tensor([3.0]))
+    assert one["mean"] == 3.0 and math.isnan(one["ci_low"])
+
+
+def test_train_config_matches_what_hydra_composes():
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from uav_torchrl.experiments.common import CONF, train_config
+
+    with initialize_config_dir(config_dir=str(CONF), version_base=None):
+        composed = compose(config_name="train", overrides=["algo=ddpg", "episodes=7"])
+    ours = train_config("ddpg", composed.env, episodes=7)
+    a = OmegaConf.to_container(composed, resolve=True)
+    b = OmegaConf.to_container(ours, resolve=True)
+    a.pop("hydra", None)
+    assert a == b
+
+
+def test_experiment_inputs_are_checked(tmp_path):
+    from omegaconf import OmegaConf
+
+    from uav_torchrl.experiments.common import agent_checkpoint, profile
+    from uav_torchrl.experiments.fig11_12_training import read_run
+
+    cfg = OmegaConf.create({"profile": "huge", "profiles": {"quick": {}}})
+    with pytest.raises(ValueError, match="profile='huge'"):
+        profile(cfg)
+    (tmp_path / "x.pt").write_text("no")
+    with pytest.raises(ValueError, match="checkpoint=.*corrupt"):
+        agent_checkpoint(OmegaConf.create({"checkpoint": str(tmp_path / "x.pt")}), tmp_path)
+    with pytest.raises(ValueError, match="not a training run"):
+        read_run(tmp_path)

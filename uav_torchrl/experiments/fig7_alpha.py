@@ -1,0 +1,107 @@
+"""Figure 7: environment coverage vs the density decay alpha, with an RL (KbDDPG) policy trained per alpha.
+
+``python -m uav_torchrl.experiments.fig7_alpha [profile=full]`` trains one agent per (alpha, seed) here
+and evaluates each on the fixed suite at its alpha; or aggregate a sweep trained in parallel:
+
+    python -m uav_torchrl.train --multirun hydra/launcher=joblib env.alpha=0.005,0.01,0.015,0.02,0.03 \
+        seed=0,1,2 hydra.sweep.dir=outputs/sweeps/fig7
+    python -m uav_torchrl.experiments.fig7_alpha sweep_dir=outputs/sweeps/fig7
+
+Coverage = share of explorable cells the FOV covered in the episode. Box plots over the evaluation
+episodes of all seeds, with the median trend line (as the paper's figure).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import hydra
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from uav_torchrl.algos import load_checkpoint
+from uav_torchrl.envs import EnvConfig
+from uav_torchrl.evaluate import evaluate_policy
+from uav_torchrl.experiments.common import CONF, profile, pyplot, save_figure, train_agent, write_csv, write_summary
+from uav_torchrl.experiments.stats import mean_ci
+
+NAME = "fig7_alpha"
+PAPER = (
+    "Fig 7: coverage is low with high variance at small alpha, rises to its peak near alpha = 0.015 and "
+    "falls again for larger alpha."
+)
+
+
+def checkpoints(cfg: DictConfig, out: Path) -> list[tuple[float, int, str]]:
+    """(alpha, seed, checkpoint path) of every trained agent: from ``sweep_dir`` or trained here."""
+    if cfg.get("sweep_dir"):
+        found = []
+        for ckpt in sorted(Path(cfg.sweep_dir).glob("*/checkpoint.pt")):
+            state = load_checkpoint(ckpt, None, key="sweep_dir")
+            found.append(
+                (
+                    float(state["config"]["env"]["alpha"]),
+                    int(OmegaConf.load(ckpt.parent / "resolved_config.yaml").seed),
+                    str(ckpt),
+                )
+            )
+        if not found:
+            raise ValueError(f"sweep_dir={cfg.sweep_dir!r}: no checkpoint.pt found")
+        return found
+    prof = profile(cfg)
+    overrides = OmegaConf.to_container(prof.get("overrides", {}), resolve=True)
+    found = []
+    for alpha in prof.alphas:
+        for seed in prof.seeds:
+            env = {**OmegaConf.to_container(cfg.env, resolve=True), "alpha": float(alpha)}
+            d = out / "runs" / f"alpha{alpha:g}_seed{seed}"
+            ckpt = train_agent(d, str(cfg.algo), env, episodes=int(prof.train_episodes), seed=int(seed), **overrides)
+            found.append((float(alpha), int(seed), str(ckpt)))
+    return found
+
+
+def run(cfg: DictConfig, out: Path) -> dict:
+    prof = profile(cfg)
+    per_alpha: dict[float, list[torch.Tensor]] = {}
+    rows = []
+    for alpha, seed, ckpt in checkpoints(cfg, out):
+        env_config = EnvConfig.from_any(cfg.env, alpha=alpha)
+        _, data = evaluate_policy(
+            "checkpoint", env_config, int(prof.episodes), suite_seed=int(cfg.suite_seed), checkpoint=ckpt
+        )
+        per_alpha.setdefault(alpha, []).append(data["coverage"])
+        rows += [(alpha, seed, i, float(c)) for i, c in enumerate(data["coverage"])]
+    write_csv(out / "coverage.csv", ("alpha", "seed", "episode", "coverage"), rows)
+    alphas = sorted(per_alpha)
+    cov = {a: torch.cat(per_alpha[a]) for a in alphas}
+    stats = {a: {**mean_ci(cov[a]), "median": float(cov[a].median()), "std": float(cov[a].std())} for a in alphas}
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.boxplot([cov[a].numpy() for a in alphas], positions=range(len(alphas)))
+    ax.plot(range(len(alphas)), [stats[a]["median"] for a in alphas], "k:", label="median trend")
+    ax.set_xticks(range(len(alphas)), [f"{a:g}" for a in alphas])
+    ax.set_xlabel("alpha")
+    ax.set_ylabel("coverage")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, out / "figure7.png")
+    peak = max(alphas, key=lambda a: stats[a]["median"])
+    inner = 0 < alphas.index(peak) < len(alphas) - 1
+    verdict = (
+        f"{'match' if abs(peak - 0.015) < 1e-9 else ('partial' if inner else 'miss')}: median coverage peaks at "
+        f"alpha={peak:g} (paper: 0.015); medians " + ", ".join(f"{a:g}: {stats[a]['median']:.3f}" for a in alphas)
+    )
+    results = {f"{a:g}": s for a, s in stats.items()} | {"peak_alpha": peak}
+    return write_summary(out, NAME, cfg, ["figure7.png"], ["coverage.csv"], results, PAPER, verdict)
+
+
+@hydra.main(version_base=None, config_path=str(CONF), config_name="experiments/fig7_alpha")
+def main(cfg: DictConfig) -> None:
+    out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
+    summary = run(cfg, out)
+    print(summary["verdict"])
+    print(f"wrote {out}/figure7.png, coverage.csv, summary.json")
+
+
+if __name__ == "__main__":
+    main()
