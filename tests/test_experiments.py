@@ -61,13 +61,15 @@ def test_report_renders_every_experiment_and_refuses_missing_inputs(quick_root, 
         for fig in summary["figures"]:
             assert (tmp_path / "report" / f"{folder}_{fig}").exists()
     # remove one figure: the strict report is refused (naming it) and the old report is left as it was
-    copy = tmp_path / "copy"
-    shutil.copytree(quick_root, copy)
-    (copy / "fig9_targets" / "quick" / "run" / "figure9.png").unlink()
-    with pytest.raises(ValueError, match=r"fig9_targets: .*figure9.png"):
-        build_report(copy, tmp_path / "report", ["full", "quick"])
-    assert report.read_text() == text
-    loose = build_report(copy, tmp_path / "loose", ["full", "quick"], strict=False).read_text()
+    figure = quick_root / "fig9_targets" / "quick" / "run" / "figure9.png"
+    shutil.move(figure, tmp_path / "away.png")
+    try:
+        with pytest.raises(ValueError, match=r"fig9_targets: .*figure9.png"):
+            build_report(quick_root, tmp_path / "report", ["full", "quick"])
+        assert report.read_text() == text
+        loose = build_report(quick_root, tmp_path / "loose", ["full", "quick"], strict=False).read_text()
+    finally:
+        shutil.move(tmp_path / "away.png", figure)
     assert "## Figure 9\n\nNot rendered: missing input(s)" in loose
     assert not (tmp_path / "loose" / "fig9_targets_figure9.png").exists()
     assert "![Figure 6" in loose  # the complete ones still are

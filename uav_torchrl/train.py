@@ -54,6 +54,9 @@ LOG_FIELDS = (
     "loss_actor",
     "env_steps_per_s",
 )
+#: what the replay buffer keeps of a transition: all DDPGLoss reads (the raw env keys, e.g. the 100-point
+#: UAV history, would make a 100k buffer and its checkpoint ~15x larger)
+BUFFER_KEYS = (OBS, "action", ("next", OBS), ("next", "reward"), ("next", "done"), ("next", "terminated"))
 EVAL_FIELDS = ("coverage", "search_success_rate", "tracking_steps", "collision_rate", "episode_reward")
 LOGGERS = ("csv", "tensorboard", "wandb", "none")
 
@@ -87,7 +90,7 @@ def collect_demonstrations(env, episodes: int, max_frames: int) -> TensorDictBas
     """Transitions of the prior policy (the demonstrator of DDPGfD here), ``episodes`` per world."""
     prior = PriorPolicy(omega_max=env.base_env.config.omega_max)
     data = env.rollout(env.base_env.config.max_steps * episodes, prior, break_when_any_done=False)
-    return data.reshape(-1)[:max_frames]
+    return data.reshape(-1)[:max_frames].select(*BUFFER_KEYS)
 
 
 def update(
@@ -292,7 +295,7 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
         data = next(iterator).reshape(n, -1)
         t1 = time.perf_counter()
         clock["collect_s"] += t1 - t0
-        buffer.extend(data.reshape(-1))
+        buffer.extend(data.reshape(-1).select(*BUFFER_KEYS))
         frames += data.numel()
         explore[1].step(data.numel())
         if len(buffer) >= max(int(cfg.warmup_frames), int(cfg.batch_size)):
