@@ -167,7 +167,8 @@ def test_checkpoint_holds_the_gp_data_and_resume_restores_them(tmp_path):
     from uav_torchrl.train import train
 
     # no updates (warm-up never reached): the prior-initialised KbDDPG actor tracks, the GP collects data
-    over = {"env.max_steps": 300, "env.size": 50, "env.num_obstacles": 0, "env.num_occlusions": 0, "predict.refit_every": 1, "warmup_frames": 10**5}
+    over = {"env.max_steps": 300, "env.size": 50, "env.num_obstacles": 0, "env.num_occlusions": 0}
+    over.update({"predict.refit_every": 1, "warmup_frames": 10**5})
     over.update({"eval_every": 0, "progress": False, "logger": "none", "episodes": 3, "checkpoint_every": 3})
     train(cfg_for(**over), tmp_path / "a")
     first = load_checkpoint(tmp_path / "a" / "checkpoint.pt", "kbddpg")

@@ -256,14 +256,16 @@ def run_table2(cfg: DictConfig, out: Path) -> list[dict[str, Any]]:
     zero = [r for r in rows if r["samples"] == 0]
     short = [r["success_rate_short_occlusions"] for r in fitted]
     paper = [r["paper_success_rate"] for r in fitted if r["paper_success_rate"] is not None]
-    verdict = (
-        (f"0 samples: {zero[0]['success_rate']:.3f} (paper 0.197); " if zero else "")
-        + f"with data: success {min(r['success_rate'] for r in fitted):.2f}-"
-        f"{max(r['success_rate'] for r in fitted):.2f} overall, {min(short):.2f}-{max(short):.2f} on occlusions <= m_max (paper {min(paper):.2f}-{max(paper):.2f});"
-        f" mean error {fitted[0]['mean_error']:.2f} -> {fitted[-1]['mean_error']:.2f} cells (paper 3.77 -> 3.47)"
-        if fitted and paper
-        else "no fitted sizes in this profile"
-    )
+    if fitted and paper:
+        ok = [r["success_rate"] for r in fitted]
+        verdict = (
+            (f"0 samples: {zero[0]['success_rate']:.3f} (paper 0.197); " if zero else "")
+            + f"with data: success {min(ok):.2f}-{max(ok):.2f} overall, {min(short):.2f}-{max(short):.2f} on"
+            f" occlusions <= m_max (paper {min(paper):.2f}-{max(paper):.2f}); mean error"
+            f" {fitted[0]['mean_error']:.2f} -> {fitted[-1]['mean_error']:.2f} cells (paper 3.77 -> 3.47)"
+        )
+    else:
+        verdict = "no fitted sizes in this profile"
     figures = ["figure5.png"] if (out / "figure5.png").exists() else []
     write_summary(out, "table2_prediction", cfg, figures, ["table2.json", "table2.md"], {"rows": rows}, PAPER, verdict)
     return rows
