@@ -16,5 +16,7 @@ profiles:
     seeds: [0, 1, 2, 3, 4]
     episodes: 100
 hydra:
+  job:
+    name: fig11_12_training
   run:
     dir: outputs/experiments/fig11_12_training/${profile}/${now:%Y-%m-%d_%H-%M-%S}

@@ -18,5 +18,7 @@ profiles:
     episodes: 100
     train: {episodes: 30}
 hydra:
+  job:
+    name: fig13_14_scenarios
   run:
     dir: outputs/experiments/fig13_14_scenarios/${profile}/${now:%Y-%m-%d_%H-%M-%S}

@@ -9,5 +9,7 @@ profiles:
   full: {alphas: [0.005, 0.01, 0.015, 0.02, 0.03], steps: [50, 150, 300, 450]}
 seed: 3
 hydra:
+  job:
+    name: fig6_density
   run:
     dir: outputs/experiments/fig6_density/${profile}/${now:%Y-%m-%d_%H-%M-%S}

@@ -20,5 +20,7 @@ profiles:
     train_episodes: 100
     episodes: 100
 hydra:
+  job:
+    name: fig7_alpha
   run:
     dir: outputs/experiments/fig7_alpha/${profile}/${now:%Y-%m-%d_%H-%M-%S}

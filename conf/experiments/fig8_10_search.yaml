@@ -17,5 +17,7 @@ profiles:
 curve_speeds: [0.5, 0.75]  # Fig 10 panels
 suite_seed: 2000
 hydra:
+  job:
+    name: fig8_10_search
   run:
     dir: outputs/experiments/fig8_10_search/${profile}/${now:%Y-%m-%d_%H-%M-%S}

@@ -9,5 +9,7 @@ profiles:
   full: {targets: 1000, steps: 500}
 seed: 5
 hydra:
+  job:
+    name: fig9_targets
   run:
     dir: outputs/experiments/fig9_targets/${profile}/${now:%Y-%m-%d_%H-%M-%S}

@@ -128,3 +128,19 @@ def agent_checkpoint(cfg: DictConfig, out: Path) -> str:
         raise ValueError(f"checkpoint=None: profile {cfg.profile!r} has no train block; pass checkpoint=PATH")
     overrides = {"episodes": int(block.episodes), **OmegaConf.to_container(block.get("overrides", {}), resolve=True)}
     return str(train_agent(out / "agent", str(block.get("algo", "kbddpg")), cfg.env, **overrides))
+
+
+def experiment_main(config_name: str, run: Any) -> Any:
+    """The Hydra entry point of an experiment: ``run(cfg, out) -> summary`` in the run folder, then its
+    verdict and the files written."""
+    import hydra
+    from hydra.core.hydra_config import HydraConfig
+
+    @hydra.main(version_base=None, config_path=str(CONF), config_name=config_name)
+    def main(cfg: DictConfig) -> None:
+        out = Path(HydraConfig.get().runtime.output_dir)
+        summary = run(cfg, out)
+        print(summary["verdict"])
+        print(f"wrote {out}/: " + ", ".join([*summary["figures"], *summary["data"], SUMMARY]))
+
+    return main

@@ -14,13 +14,12 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-import hydra
 import torch
 from omegaconf import DictConfig, OmegaConf
 
 from uav_torchrl.algos import ALGOS
 from uav_torchrl.experiments.common import (
-    CONF,
+    experiment_main,
     profile,
     pyplot,
     save_figure,
@@ -150,13 +149,7 @@ def run(cfg: DictConfig, out: Path) -> dict:
     return write_summary(out, NAME, cfg, figs, ["training_curves.csv"], results, PAPER, verdict)
 
 
-@hydra.main(version_base=None, config_path=str(CONF), config_name="experiments/fig11_12_training")
-def main(cfg: DictConfig) -> None:
-    out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
-    summary = run(cfg, out)
-    print(summary["verdict"])
-    print(f"wrote {out}/figure11.png, figure12.png, training_curves.csv, summary.json")
-
+main = experiment_main("experiments/fig11_12_training", run)
 
 if __name__ == "__main__":
     main()

@@ -9,14 +9,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import hydra
 from omegaconf import DictConfig
 
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.evaluate import evaluate_policy
 from uav_torchrl.experiments.common import (
-    CONF,
     agent_checkpoint,
+    experiment_main,
     profile,
     pyplot,
     save_figure,
@@ -97,13 +96,7 @@ def run(cfg: DictConfig, out: Path) -> dict:
     return write_summary(out, NAME, cfg, figs, ["scenarios.csv"], results | {"checkpoint": ckpt}, PAPER, verdict)
 
 
-@hydra.main(version_base=None, config_path=str(CONF), config_name="experiments/fig13_14_scenarios")
-def main(cfg: DictConfig) -> None:
-    out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
-    summary = run(cfg, out)
-    print(summary["verdict"])
-    print(f"wrote {out}/figure13.png, figure14.png, scenarios.csv, summary.json")
-
+main = experiment_main("experiments/fig13_14_scenarios", run)
 
 if __name__ == "__main__":
     main()

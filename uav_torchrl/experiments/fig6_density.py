@@ -11,12 +11,11 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import hydra
 import torch
 from omegaconf import DictConfig
 
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
-from uav_torchrl.experiments.common import CONF, profile, pyplot, save_figure, write_csv, write_summary
+from uav_torchrl.experiments.common import experiment_main, profile, pyplot, save_figure, write_csv, write_summary
 from uav_torchrl.policies import make_policy
 
 NAME = "fig6_density"
@@ -73,22 +72,17 @@ def run(cfg: DictConfig, out: Path) -> dict:
     save_figure(fig, out / "figure6.png")
     drop = {a: h[(a, steps[0])] - h[(a, steps[-1])] for a in alphas}
     monotone = all(drop[a] <= drop[b] + 1e-9 for a, b in zip(alphas, alphas[1:], strict=False))
+    drops = ", ".join(f"{drop[a]:.2f}" for a in alphas)
     verdict = (
-        f"match (qualitative): H_SI falls by {', '.join(f'{drop[a]:.2f}' for a in alphas)} bits from t={steps[0]}"
-        f" to t={steps[-1]} for alpha={', '.join(f'{a:g}' for a in alphas)}"
+        f"{'match' if monotone else 'partial'} (qualitative): H_SI falls by {drops} bits from t={steps[0]} to"
+        f" t={steps[-1]} for alpha={', '.join(f'{a:g}' for a in alphas)}"
         + (": larger alpha, faster drop, as the paper." if monotone else ": NOT monotone in alpha (paper: it is).")
     )
     results = {"H_SI_bits": {f"{a:g}@{t}": v for (a, t), v in h.items()}, "drop_bits": drop, "monotone": monotone}
     return write_summary(out, NAME, cfg, ["figure6.png"], ["entropy.csv"], results, PAPER, verdict)
 
 
-@hydra.main(version_base=None, config_path=str(CONF), config_name="experiments/fig6_density")
-def main(cfg: DictConfig) -> None:
-    out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
-    summary = run(cfg, out)
-    print(summary["verdict"])
-    print(f"wrote {out}/figure6.png, entropy.csv, summary.json")
-
+main = experiment_main("experiments/fig6_density", run)
 
 if __name__ == "__main__":
     main()

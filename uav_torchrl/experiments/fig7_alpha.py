@@ -15,14 +15,21 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import hydra
 import torch
 from omegaconf import DictConfig, OmegaConf
 
 from uav_torchrl.algos import load_checkpoint
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.evaluate import evaluate_policy
-from uav_torchrl.experiments.common import CONF, profile, pyplot, save_figure, train_agent, write_csv, write_summary
+from uav_torchrl.experiments.common import (
+    experiment_main,
+    profile,
+    pyplot,
+    save_figure,
+    train_agent,
+    write_csv,
+    write_summary,
+)
 from uav_torchrl.experiments.stats import mean_ci
 
 NAME = "fig7_alpha"
@@ -95,13 +102,7 @@ def run(cfg: DictConfig, out: Path) -> dict:
     return write_summary(out, NAME, cfg, ["figure7.png"], ["coverage.csv"], results, PAPER, verdict)
 
 
-@hydra.main(version_base=None, config_path=str(CONF), config_name="experiments/fig7_alpha")
-def main(cfg: DictConfig) -> None:
-    out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
-    summary = run(cfg, out)
-    print(summary["verdict"])
-    print(f"wrote {out}/figure7.png, coverage.csv, summary.json")
-
+main = experiment_main("experiments/fig7_alpha", run)
 
 if __name__ == "__main__":
     main()

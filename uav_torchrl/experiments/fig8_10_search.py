@@ -11,15 +11,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import hydra
 import torch
 from omegaconf import DictConfig
 
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.evaluate import evaluate_policy
 from uav_torchrl.experiments.common import (
-    CONF,
     agent_checkpoint,
+    experiment_main,
     profile,
     pyplot,
     save_figure,
@@ -125,13 +124,7 @@ def run(cfg: DictConfig, out: Path) -> dict:
     return write_summary(out, NAME, cfg, figs, ["success_vs_speed.csv", "success_vs_step.csv"], results, PAPER, verdict)
 
 
-@hydra.main(version_base=None, config_path=str(CONF), config_name="experiments/fig8_10_search")
-def main(cfg: DictConfig) -> None:
-    out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
-    summary = run(cfg, out)
-    print(summary["verdict"])
-    print(f"wrote {out}/figure8.png, figure10.png, summary.json")
-
+main = experiment_main("experiments/fig8_10_search", run)
 
 if __name__ == "__main__":
     main()

@@ -11,13 +11,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import hydra
 import numpy as np
 import torch
 from omegaconf import DictConfig
 
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
-from uav_torchrl.experiments.common import CONF, profile, pyplot, save_figure, write_csv, write_summary
+from uav_torchrl.experiments.common import experiment_main, profile, pyplot, save_figure, write_csv, write_summary
 
 NAME = "fig9_targets"
 PAPER = "Fig 9: 1,000 target trajectories; the obstacles and the controller make some places far more likely."
@@ -110,13 +109,7 @@ def run(cfg: DictConfig, out: Path) -> dict:
     return write_summary(out, NAME, cfg, ["figure9.png"], ["target_tracks.csv"], results, PAPER, verdict)
 
 
-@hydra.main(version_base=None, config_path=str(CONF), config_name="experiments/fig9_targets")
-def main(cfg: DictConfig) -> None:
-    out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
-    summary = run(cfg, out)
-    print(summary["verdict"])
-    print(f"wrote {out}/figure9.png, target_tracks.csv, summary.json")
-
+main = experiment_main("experiments/fig9_targets", run)
 
 if __name__ == "__main__":
     main()
