@@ -82,9 +82,9 @@ def run(cfg: DictConfig, out: Path) -> dict:
     colors = plt.cm.hsv(np.linspace(0, 1, len(tracks), endpoint=False))
     for i in range(len(tracks)):
         axes[0].plot(tracks[i, :, 0], tracks[i, :, 1], color=colors[i], lw=0.3, alpha=0.5)
-    axes[0].imshow(
-        np.ma.masked_where(~maps["obstacle"].T, maps["obstacle"].T), origin="lower", cmap="gray_r", extent=extent
-    )
+    solid = np.zeros((*maps["obstacle"].T.shape, 4))
+    solid[maps["obstacle"].T, 3] = 1.0  # obstacles black, the rest transparent
+    axes[0].imshow(solid, origin="lower", extent=extent)
     axes[0].set_title(f"{len(tracks)} target trajectories, {tracks.shape[1] - 1} steps")
     im = axes[1].imshow(np.log1p(visits).T, origin="lower", cmap="magma", extent=extent)
     axes[1].set_title(f"log(1 + visits); top 10% of cells hold {100 * top10:.0f}% of visits")
