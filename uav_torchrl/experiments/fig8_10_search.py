@@ -1,5 +1,6 @@
 """Figures 8 and 10: search success rate vs target speed (Fig 8) and vs time step within an episode at
-target speeds 0.5 and 0.75 (Fig 10), for the trained agent, coverage path planning and a random walk.
+target speeds 0.5 and 0.75 (Fig 10), for the trained agent, coverage path planning and a random walk (and
+the prior policy the agent started from, as a reference).
 
 ``python -m uav_torchrl.experiments.fig8_10_search [profile=full] [checkpoint=PATH]``. Every policy runs
 the same fixed seeded suite (uav_torchrl.evaluate) at each speed; success = the target entered the FOV
@@ -28,7 +29,9 @@ from uav_torchrl.experiments.common import (
 from uav_torchrl.experiments.stats import proportion_ci
 
 NAME = "fig8_10_search"
-LABELS = {"trained": "ours (trained KbDDPG)", "cpp": "coverage path planning", "random_walk": "random walk"}
+COMPARED = {"trained": "ours (trained KbDDPG)", "cpp": "coverage path planning", "random_walk": "random walk"}
+#: the paper's three policies plus the prior policy KbDDPG starts from (a reference the paper does not plot)
+LABELS = {**COMPARED, "prior": "prior policy (reference)"}
 PAPER = (
     "Fig 8 (alpha = 0.015): CPP falls from 1.0 at low target speed to its worst at medium speed; random walk "
     "is low at low speed and rises with speed; ours is stable and highest, most clearly at medium speed; all "
@@ -106,7 +109,7 @@ def run(cfg: DictConfig, out: Path) -> dict:
         ax.legend(fontsize=8)
     fig.tight_layout()
     save_figure(fig, out / "figure10.png")
-    best = {s: max(LABELS, key=lambda n, s=s: rates[(n, s)]["mean"]) for s in speeds}
+    best = {s: max(COMPARED, key=lambda n, s=s: rates[(n, s)]["mean"]) for s in speeds}
     ours_best = [s for s in speeds if best[s] == "trained"]
     mid = [s for s in speeds if 0 < s < max(speeds)]
     table = "; ".join(f"v={s:g}: " + ", ".join(f"{n} {rates[(n, s)]['mean']:.2f}" for n in LABELS) for s in speeds)
