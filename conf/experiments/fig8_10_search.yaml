@@ -7,7 +7,7 @@ profile: quick
 checkpoint: null        # a training checkpoint.pt of the agent to test; null = train one with the profile's train block
 profiles:
   quick:
-    speeds: [0.0, 0.5, 0.75]
+    speeds: [0.5, 0.75]
     episodes: 8
     train: {episodes: 2, overrides: {env.max_steps: 100, warmup_frames: 100, predict.refit_every: 1}}
   full:
