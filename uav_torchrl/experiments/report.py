@@ -71,6 +71,21 @@ def find(root: Path, prefer: list[str]) -> list[Found]:
     return found
 
 
+def provenance(run_dir: Path, config: dict) -> str:
+    """The run's command-line overrides, and those of the training sweep it aggregated, if any."""
+    from omegaconf import OmegaConf
+
+    parts = []
+    overrides = run_dir / ".hydra" / "overrides.yaml"
+    if overrides.is_file():
+        parts.append("overrides `" + " ".join(OmegaConf.load(overrides)) + "`")
+    sweep = Path(str(config.get("sweep_dir") or "")) / "multirun.yaml"
+    if config.get("sweep_dir") and sweep.is_file():
+        task = OmegaConf.load(sweep).hydra.overrides.task
+        parts.append("training sweep `" + " ".join(task) + "`")
+    return ("; ".join(parts) + ".") if parts else ""
+
+
 def render(found: list[Found], out: Path) -> str:
     """The markdown report; copies the figures of complete results next to it."""
     lines = [
@@ -88,7 +103,9 @@ def render(found: list[Found], out: Path) -> str:
             continue
         s = f.summary
         lines += [
-            f"Run: `{f.run_dir}` (profile `{s['profile']}`). Reproduce: `{f.command}`.",
+            f"Run: `{f.run_dir}` (profile `{s['profile']}`) {provenance(f.run_dir, s['config'])}",
+            "",
+            f"Reproduce: `{f.command}`.",
             "",
             f"**Paper:** {s['paper']}",
             "",
