@@ -11,4 +11,3 @@ sigma_init: 0.3
 sigma_end: 0.05
 annealing_steps: 20000
 actor_delay_frames: 0        # critic-only updates for this many frames after warm-up
-seed: 0

@@ -11,7 +11,6 @@ sigma_init: 0.3
 sigma_end: 0.05
 annealing_steps: 20000
 actor_delay_frames: 0        # critic-only updates for this many frames after warm-up
-seed: 0
 demo_episodes: 4            # demonstrator episodes stored before training
 demo_ratio: 0.25            # fraction of every batch drawn from the demonstrations
 bc_weight: 1.0              # weight of the behaviour-cloning loss ||pi(s) - a_demo||^2 on them

@@ -13,4 +13,4 @@ sigma_init: 0.3             # Gaussian exploration noise, annealed
 sigma_end: 0.05
 annealing_steps: 20000
 actor_delay_frames: 0        # critic-only updates for this many frames after warm-up
-seed: 0
+seed: ${seed}               # KAN / spline initialisation seed: the run seed

@@ -13,4 +13,4 @@ sigma_init: 0.3             # Gaussian exploration noise, annealed
 sigma_end: 0.05
 annealing_steps: 20000
 actor_delay_frames: 5000     # critic-only updates for 10 episodes after warm-up: the actor stays the prior until the critic has learnt
-seed: 0
+seed: ${seed}               # KAN / spline initialisation seed: the run seed

@@ -110,7 +110,10 @@ def run(cfg: DictConfig, out: Path) -> dict:
             cis = [t_ci(x[:, e]) for e in range(x.shape[1])]
             ep = torch.arange(x.shape[1]) + smooth if x.shape[1] < n_ep else torch.arange(1, n_ep + 1)
             ax.plot(ep, [c["mean"] for c in cis], label=f"{algo} ({x.shape[0]} seeds)")
-            ax.fill_between(ep, [c["ci_low"] for c in cis], [c["ci_high"] for c in cis], alpha=0.2)
+            lo, hi = [c["ci_low"] for c in cis], [c["ci_high"] for c in cis]
+            if key == "collision":  # a rate: the t-interval is clipped to [0, 1]
+                lo, hi = [max(0.0, v) for v in lo], [min(1.0, v) for v in hi]
+            ax.fill_between(ep, lo, hi, alpha=0.2)
         ax.set_xlabel("episode")
         ax.set_ylabel(ylabel)
         ax.legend(fontsize=7)
