@@ -137,3 +137,39 @@ def test_experiment_inputs_are_checked(tmp_path):
         agent_checkpoint(OmegaConf.create({"checkpoint": str(tmp_path / "x.pt")}), tmp_path)
     with pytest.raises(ValueError, match="not a training run"):
         read_run(tmp_path)
+
+
+def test_training_curves_from_sweep_folders_match_a_hand_computation(tmp_path):
+    """Two sweep folders (one run per seed) -> per-episode mean and 95% t-interval over the seeds."""
+    from omegaconf import OmegaConf
+
+    from uav_torchrl.experiments.common import CONF
+    from uav_torchrl.experiments.fig11_12_training import run
+
+    logs = {0: [(-10.0, 1.0, 0.0), (5.0, 0.0, 40.0)], 1: [(-20.0, 1.0, 2.0), (15.0, 0.0, 60.0)]}
+    for seed, rows in logs.items():
+        d = tmp_path / f"sweep{seed}" / "0"
+        d.mkdir(parents=True)
+        (d / "resolved_config.yaml").write_text(f"seed: {seed}\nalgo:\n  name: ddpg\n")
+        lines = ["episode,reward,collision,tracking_steps"]
+        lines += [f"{i + 1},{r},{c},{t}" for i, (r, c, t) in enumerate(rows)]
+        (d / "episodes.csv").write_text("\n".join(lines) + "\n")
+    cfg = OmegaConf.load(CONF / "experiments" / "fig11_12_training.yaml")
+    cfg.pop("defaults")
+    cfg.pop("hydra")
+    cfg.profile = "full"
+    cfg.algos = ["ddpg"]
+    cfg.smooth = 1
+    cfg.sweep_dir = [str(tmp_path / "sweep0"), str(tmp_path / "sweep1")]
+    out = tmp_path / "out"
+    out.mkdir()
+    summary = run(cfg, out)
+    rows = (out / "training_curves.csv").read_text().splitlines()
+    header = rows[0].split(",")
+    second = dict(zip(header, rows[2].split(","), strict=True))
+    # episode 2 rewards 5 and 15: mean 10, s = 7.0711, t_{0.975,1} = 12.706 -> half width 63.53
+    assert float(second["reward"]) == pytest.approx(10.0)
+    assert float(second["reward_ci_high"]) - 10.0 == pytest.approx(12.706 * 7.0710678 / math.sqrt(2), rel=1e-4)
+    assert float(second["tracking_steps"]) == pytest.approx(50.0)
+    assert summary["results"]["ddpg"]["seeds"] == 2
+    assert summary["results"]["ddpg"]["collision_first1"]["mean"] == pytest.approx(1.0)

@@ -4,7 +4,7 @@ defaults:
   - /env: default
   - _self_
 profile: quick
-sweep_dir: null         # a `train --multirun` sweep folder to aggregate instead of training here
+sweep_dir: null         # a `train --multirun` sweep folder to aggregate instead of training here (a path or a list of paths)
 algos: [kbddpg, ddpg, ddpgfd, kan_ddpg]
 smooth: 5               # moving-average window (episodes) of the plotted curves
 profiles:

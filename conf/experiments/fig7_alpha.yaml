@@ -4,7 +4,7 @@ defaults:
   - /env: default
   - _self_
 profile: quick
-sweep_dir: null         # a `train --multirun env.alpha=... seed=...` sweep folder instead of training here
+sweep_dir: null         # a `train --multirun env.alpha=... seed=...` sweep folder instead of training here (a path or a list of paths)
 algo: kbddpg            # the RL policy trained per alpha
 suite_seed: 3000
 profiles:

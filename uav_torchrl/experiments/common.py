@@ -144,3 +144,13 @@ def experiment_main(config_name: str, run: Any) -> Any:
         print(f"wrote {out}/: " + ", ".join([*summary["figures"], *summary["data"], SUMMARY]))
 
     return main
+
+
+def sweep_dirs(cfg: DictConfig) -> list[Path]:
+    """``sweep_dir`` as a list of folders (one path or a list of them, e.g. two seed sweeps)."""
+    value = cfg.get("sweep_dir")
+    if not value:
+        return []
+    if isinstance(value, str):
+        return [Path(value)]
+    return [Path(str(v)) for v in value]

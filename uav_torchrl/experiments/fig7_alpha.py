@@ -26,6 +26,7 @@ from uav_torchrl.experiments.common import (
     profile,
     pyplot,
     save_figure,
+    sweep_dirs,
     train_agent,
     write_csv,
     write_summary,
@@ -41,17 +42,13 @@ PAPER = (
 
 def checkpoints(cfg: DictConfig, out: Path) -> list[tuple[float, int, str]]:
     """(alpha, seed, checkpoint path) of every trained agent: from ``sweep_dir`` or trained here."""
-    if cfg.get("sweep_dir"):
+    if sweep_dirs(cfg):
         found = []
-        for ckpt in sorted(Path(cfg.sweep_dir).glob("*/checkpoint.pt")):
-            state = load_checkpoint(ckpt, None, key="sweep_dir")
-            found.append(
-                (
-                    float(state["config"]["env"]["alpha"]),
-                    int(OmegaConf.load(ckpt.parent / "resolved_config.yaml").seed),
-                    str(ckpt),
-                )
-            )
+        for d in sweep_dirs(cfg):
+            for ckpt in sorted(d.glob("*/checkpoint.pt")):
+                state = load_checkpoint(ckpt, None, key="sweep_dir")
+                seed = int(OmegaConf.load(ckpt.parent / "resolved_config.yaml").seed)
+                found.append((float(state["config"]["env"]["alpha"]), seed, str(ckpt)))
         if not found:
             raise ValueError(f"sweep_dir={cfg.sweep_dir!r}: no checkpoint.pt found")
         return found

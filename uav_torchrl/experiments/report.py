@@ -79,10 +79,11 @@ def provenance(run_dir: Path, config: dict) -> str:
     overrides = run_dir / ".hydra" / "overrides.yaml"
     if overrides.is_file():
         parts.append("overrides `" + " ".join(OmegaConf.load(overrides)) + "`")
-    sweep = Path(str(config.get("sweep_dir") or "")) / "multirun.yaml"
-    if config.get("sweep_dir") and sweep.is_file():
-        task = OmegaConf.load(sweep).hydra.overrides.task
-        parts.append("training sweep `" + " ".join(task) + "`")
+    dirs = config.get("sweep_dir") or []
+    for d in [dirs] if isinstance(dirs, str) else dirs:
+        sweep = Path(str(d)) / "multirun.yaml"
+        if sweep.is_file():
+            parts.append(f"training sweep `{d}`: `" + " ".join(OmegaConf.load(sweep).hydra.overrides.task) + "`")
     return ("; ".join(parts) + ".") if parts else ""
 
 
