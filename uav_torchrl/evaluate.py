@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +21,7 @@ from uav_torchrl.algos import TrainedAgent, agent_from_checkpoint
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.experiments.episodes import EPISODE_METRICS, run_batch
 from uav_torchrl.experiments.stats import mean_ci, proportion_ci
+from uav_torchrl.files import atomic_write
 from uav_torchrl.policies import make_policy
 from uav_torchrl.validation import integer_at_least
 
@@ -93,22 +92,14 @@ def evaluate_policy(
     return summary, data
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    """Write via a temp file and rename, so a crash never leaves a half-written result."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "w", newline="") as f:
-        f.write(text)
-    os.replace(tmp, path)
-
-
 def write_results(out: Path, policy: str, config: dict[str, Any], summary: dict, data: dict[str, torch.Tensor]) -> None:
     """``metrics.json`` (config + summary) and ``episodes.csv`` (one row per episode) in ``out``."""
     out.mkdir(parents=True, exist_ok=True)
-    _atomic_write(out / "metrics.json", json.dumps({"policy": policy, "config": config, "metrics": summary}, indent=2))
+    atomic_write(out / "metrics.json", json.dumps({"policy": policy, "config": config, "metrics": summary}, indent=2))
     rows = [",".join(["episode", *EPISODE_METRICS])]
     for i in range(len(data["reward"])):
         rows.append(",".join([str(i)] + [f"{float(data[k][i]):.6g}" for k in EPISODE_METRICS]))
-    _atomic_write(out / "episodes.csv", "\n".join(rows) + "\n")
+    atomic_write(out / "episodes.csv", "\n".join(rows) + "\n")
 
 
 def format_table(policy: str, summary: dict[str, dict[str, float]]) -> str:

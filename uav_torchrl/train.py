@@ -38,6 +38,7 @@ from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT
 from uav_torchrl.algos.factory import OBS
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
+from uav_torchrl.files import atomic_torch_save, atomic_write, pyplot, save_figure
 from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor, predict_config
 from uav_torchrl.validation import integer_at_least, positive_number
 
@@ -339,9 +340,7 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     collector.shutdown()
     checkpoint()
     for name, module in (("actor.pt", actor), ("critic.pt", critic)):
-        tmp = out / (name + ".tmp")
-        torch.save(module.state_dict(), tmp)
-        tmp.replace(out / name)  # atomic: never a half-written network
+        atomic_torch_save(module.state_dict(), out / name)
     wall = time.perf_counter() - start
     env_s = clock["collect_s"] - policy_clock.seconds
     timing = {
@@ -354,18 +353,14 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
         "frames": frames,
         "updates": updates,
     }
-    (out / "timing.json").write_text(json.dumps(timing, indent=2))
+    atomic_write(out / "timing.json", json.dumps(timing, indent=2))
     plot_training(rows, out / "training.png", str(algo.name))
     return rows
 
 
 def plot_training(rows: list[dict[str, float]], path: Path, label: str) -> None:
     """Figure 11/12 style: episode reward, collision and tracking duration per training episode."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     ep = [r["episode"] for r in rows]
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.6), dpi=100)
     for ax, key, title in zip(
@@ -379,10 +374,7 @@ def plot_training(rows: list[dict[str, float]], path: Path, label: str) -> None:
         ax.set_title(title)
     axes[0].legend()
     fig.tight_layout()
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp)
-    plt.close(fig)
-    tmp.replace(path)
+    save_figure(fig, path, dpi="figure")
 
 
 @hydra.main(version_base=None, config_path=CONF_DIR, config_name="train")

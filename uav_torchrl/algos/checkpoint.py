@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,6 +12,7 @@ from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequ
 from torchrl.envs import EnvBase, TransformedEnv
 
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
+from uav_torchrl.files import atomic_torch_save
 from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor
 from uav_torchrl.transforms import make_state_transforms
 
@@ -23,9 +23,7 @@ CONFIG_SECTIONS = ("algo", "env", "state", "predict")
 
 def save_checkpoint(path: Path, state: dict[str, Any]) -> None:
     """Write atomically (temp file + rename): an interrupted run never leaves a half-written checkpoint."""
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(state, tmp)
-    os.replace(tmp, path)
+    atomic_torch_save(state, path)
 
 
 def load_checkpoint(path: str | Path, algo_name: str | None, key: str = "resume") -> dict[str, Any]:

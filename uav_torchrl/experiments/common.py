@@ -8,13 +8,13 @@ they are drawn from (CSV / JSON) and ``summary.json`` (numbers, paper reference,
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
+
+from uav_torchrl.files import atomic_write, pyplot, save_figure  # noqa: F401 (the experiments use them)
 
 CONF = Path(__file__).resolve().parent.parent.parent / "conf"
 SUMMARY = "summary.json"
@@ -54,40 +54,10 @@ def train_agent(out: Path, algo: str, env: Mapping[str, Any] | DictConfig, **ove
     return out / "checkpoint.pt"
 
 
-def atomic_write(path: Path, text: str) -> None:
-    """Temp file + rename: a crash never leaves a half-written result."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "w", newline="") as f:
-        f.write(text)
-    os.replace(tmp, path)
-
-
 def write_csv(path: Path, header: Iterable[str], rows: Iterable[Iterable[Any]]) -> None:
     lines = [",".join(header)]
     lines += [",".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in row) for row in rows]
     atomic_write(path, "\n".join(lines) + "\n")
-
-
-def save_figure(fig: Any, path: Path) -> Path:
-    """Save a matplotlib figure atomically and close it."""
-    import matplotlib.pyplot as plt
-
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
-    return path
-
-
-def pyplot():
-    """matplotlib.pyplot on the Agg backend (no display needed)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def write_summary(

@@ -25,6 +25,7 @@ from torchrl.envs import TransformedEnv
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.experiments.common import write_summary
+from uav_torchrl.files import atomic_write, pyplot, save_figure
 from uav_torchrl.predict import AccelerationDataset, GPAccelerationPredictor
 from uav_torchrl.predict.factory import make_fill, make_predictor, predict_config
 
@@ -157,11 +158,7 @@ def run_events(
 
 def plot_figure5(plans: dict[int, dict[str, Any]], path: Path) -> Path | None:
     """Predicted mean with a 2-sigma band vs the true target path, for two events."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     full = [(w, r) for w, r in plans.items() if len(r["truth"]) >= 5]
     if not full:
         return None
@@ -187,10 +184,7 @@ def plot_figure5(plans: dict[int, dict[str, Any]], path: Path) -> Path | None:
         ax.set_aspect("equal")
         ax.legend(fontsize=8)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi="figure")
 
 
 def run_table2(cfg: DictConfig, out: Path) -> list[dict[str, Any]]:
@@ -237,8 +231,8 @@ def run_table2(cfg: DictConfig, out: Path) -> list[dict[str, Any]]:
         if s == max(sizes):
             plot_figure5(res["plans"], out / "figure5.png")
     out.mkdir(parents=True, exist_ok=True)
-    (out / "table2.json").write_text(
-        json.dumps({"config": OmegaConf.to_container(cfg, resolve=True), "rows": rows}, indent=2)
+    atomic_write(
+        out / "table2.json", json.dumps({"config": OmegaConf.to_container(cfg, resolve=True), "rows": rows}, indent=2)
     )
     lines = [
         "| samples | success rate | success, occlusion <= m_max | mean error (cells) | paper success | paper error |",
@@ -250,7 +244,7 @@ def run_table2(cfg: DictConfig, out: Path) -> list[dict[str, Any]]:
         ps = "-" if r["paper_success_rate"] is None else f"{r['paper_success_rate']:.3f}"
         short = r["success_rate_short_occlusions"]
         lines.append(f"| {r['samples']} | {r['success_rate']:.3f} | {short:.3f} | {me} | {ps} | {pe} |")
-    (out / "table2.md").write_text("\n".join(lines) + "\n")
+    atomic_write(out / "table2.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
     fitted = [r for r in rows if r["samples"] > 0]
     zero = [r for r in rows if r["samples"] == 0]

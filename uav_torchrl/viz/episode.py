@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from uav_torchrl.files import pyplot, save_figure
+
 if TYPE_CHECKING:  # pragma: no cover
     from uav_torchrl.envs import UAVSearchTrackEnv
 
@@ -55,11 +57,9 @@ def render_world(
 
 def save_episode_picture(env: UAVSearchTrackEnv, path: str | Path, world: int = 0, title: str | None = None) -> Path:
     """Save a labelled PNG of the current episode of ``world``: map, tracks, FOV, start/end markers."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.patches import Circle, Patch
+
+    plt = pyplot()
 
     maps = env.world_maps(world)
     uav, tgt = env.tracks(world)
@@ -84,10 +84,4 @@ def save_episode_picture(env: UAVSearchTrackEnv, path: str | Path, world: int = 
     ax.set_xlim(-0.5, m - 0.5)
     ax.set_ylim(-0.5, m - 0.5)
     ax.set_title(title or f"world {world}, {len(uav) - 1} steps")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp)
-    plt.close(fig)
-    tmp.replace(path)  # atomic: an interrupted save never leaves a half-written picture
-    return path
+    return save_figure(fig, Path(path), dpi="figure")  # atomic: never a half-written picture
