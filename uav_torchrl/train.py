@@ -208,18 +208,19 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
                 demos.load_state_dict(state["demos"])
             explore[1].load_state_dict(state["noise"])
             if fill is not None:
-                fill.dataset = AccelerationDataset.from_state_dict(state["gp_data"])
                 fill.predictor.load_state_dict(state["predictor"])
-                fill._since_fit = int(state["gp_since_fit"])
+                gp_data, gp_since_fit = (
+                    AccelerationDataset.from_state_dict(state["gp_data"]),
+                    int(state["gp_since_fit"]),
+                )
         except (RuntimeError, KeyError, ValueError, TypeError) as err:
             raise ValueError(f"resume={path!r}: checkpoint does not fit this config ({err})") from err
         rows, evals, frames, updates = list(state["rows"]), list(state["evals"]), int(state["frames"]), state["updates"]
         torch.set_rng_state(state["rng"])
         env.base_env._generator.set_state(state["env_rng"])
         env.reset()  # resume at an episode boundary: unfinished episodes of the killed run are dropped
-        if fill is not None:  # that reset committed the killed run's unfinished episodes: drop them
-            fill.dataset = AccelerationDataset.from_state_dict(state["gp_data"])
-            fill._since_fit = int(state["gp_since_fit"])
+        if fill is not None:  # set after that reset: it commits the worlds' open episodes to the dataset
+            fill.dataset, fill._since_fit = gp_data, gp_since_fit
     collector = Collector(
         env, explore, frames_per_batch=int(cfg.frames_per_batch), total_frames=-1, auto_register_policy_transforms=False
     )
