@@ -173,3 +173,24 @@ def test_training_curves_from_sweep_folders_match_a_hand_computation(tmp_path):
     assert float(second["tracking_steps"]) == pytest.approx(50.0)
     assert summary["results"]["ddpg"]["seeds"] == 2
     assert summary["results"]["ddpg"]["collision_first1"]["mean"] == pytest.approx(1.0)
+
+
+def test_alpha_sweep_takes_only_its_algorithms_checkpoints(tmp_path):
+    """Fig 7 reads alpha and seed from each sweep run and skips runs of another algorithm."""
+    from omegaconf import OmegaConf
+
+    from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT
+    from uav_torchrl.experiments.fig7_alpha import checkpoints
+
+    for i, (algo, alpha, seed) in enumerate([("kbddpg", 0.015, 0), ("ddpg", 0.015, 0), ("kbddpg", 0.03, 2)]):
+        d = tmp_path / "sweep" / str(i)
+        d.mkdir(parents=True)
+        state = {"format": CHECKPOINT_FORMAT, "algo": algo, "config": {"env": {"alpha": alpha}}}
+        torch.save(state, d / "checkpoint.pt")
+        (d / "resolved_config.yaml").write_text(f"seed: {seed}\n")
+    cfg = OmegaConf.create({"sweep_dir": str(tmp_path / "sweep"), "algo": "kbddpg"})
+    found = checkpoints(cfg, tmp_path)
+    assert [(a, s) for a, s, _ in found] == [(0.015, 0), (0.03, 2)]
+    cfg.algo = "kan_ddpg"
+    with pytest.raises(ValueError, match="algo='kan_ddpg'"):
+        checkpoints(cfg, tmp_path)

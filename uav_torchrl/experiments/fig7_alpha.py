@@ -41,16 +41,21 @@ PAPER = (
 
 
 def checkpoints(cfg: DictConfig, out: Path) -> list[tuple[float, int, str]]:
-    """(alpha, seed, checkpoint path) of every trained agent: from ``sweep_dir`` or trained here."""
+    """(alpha, seed, checkpoint path) of every trained agent: from ``sweep_dir`` or trained here.
+
+    Sweep runs of another algorithm than ``algo`` are skipped, so a mixed training sweep (the KbDDPG
+    runs of the Figure 11/12 sweep train at the default alpha) can add its runs to this figure."""
     if sweep_dirs(cfg):
         found = []
         for d in sweep_dirs(cfg):
             for ckpt in sorted(d.glob("*/checkpoint.pt")):
                 state = load_checkpoint(ckpt, None, key="sweep_dir")
+                if state["algo"] != str(cfg.algo):
+                    continue
                 seed = int(OmegaConf.load(ckpt.parent / "resolved_config.yaml").seed)
                 found.append((float(state["config"]["env"]["alpha"]), seed, str(ckpt)))
         if not found:
-            raise ValueError(f"sweep_dir={cfg.sweep_dir!r}: no checkpoint.pt found")
+            raise ValueError(f"sweep_dir={cfg.sweep_dir!r}: no checkpoint.pt of algo={cfg.algo!r} found")
         return found
     prof = profile(cfg)
     overrides = OmegaConf.to_container(prof.get("overrides", {}), resolve=True)
