@@ -114,6 +114,8 @@ def run(cfg: DictConfig, out: Path) -> dict:
             lo, hi = [c["ci_low"] for c in cis], [c["ci_high"] for c in cis]
             if key == "collision":  # a rate: the t-interval is clipped to [0, 1]
                 lo, hi = [max(0.0, v) for v in lo], [min(1.0, v) for v in hi]
+            elif key == "tracking_steps":  # a count of steps: clipped at 0
+                lo = [max(0.0, v) for v in lo]
             ax.fill_between(ep, lo, hi, alpha=0.2)
         ax.set_xlabel("episode")
         ax.set_ylabel(ylabel)
