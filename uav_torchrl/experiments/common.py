@@ -116,7 +116,7 @@ def experiment_main(config_name: str, run: Any) -> Any:
     return main
 
 
-def sweep_dirs(cfg: DictConfig) -> list[Path]:
+def sweep_dirs(cfg: Mapping[str, Any] | DictConfig) -> list[Path]:
     """``sweep_dir`` as a list of folders (one path or a list of them, e.g. two seed sweeps)."""
     value = cfg.get("sweep_dir")
     if not value:

@@ -17,7 +17,7 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
-from uav_torchrl.experiments.common import CONF, SUMMARY, atomic_write
+from uav_torchrl.experiments.common import CONF, SUMMARY, atomic_write, sweep_dirs
 
 #: (experiment folder, what it reproduces, command of its full profile)
 EXPERIMENTS = (
@@ -79,9 +79,8 @@ def provenance(run_dir: Path, config: dict) -> str:
     overrides = run_dir / ".hydra" / "overrides.yaml"
     if overrides.is_file():
         parts.append("overrides `" + " ".join(OmegaConf.load(overrides)) + "`")
-    dirs = config.get("sweep_dir") or []
-    for d in [dirs] if isinstance(dirs, str) else dirs:
-        sweep = Path(str(d)) / "multirun.yaml"
+    for d in sweep_dirs(config):
+        sweep = d / "multirun.yaml"
         if sweep.is_file():
             parts.append(f"training sweep `{d}`: `" + " ".join(OmegaConf.load(sweep).hydra.overrides.task) + "`")
     return ("; ".join(parts) + ".") if parts else ""
