@@ -56,8 +56,9 @@ def read_run(run_dir: Path) -> tuple[str, int, dict[str, torch.Tensor]]:
 def collect_runs(cfg: DictConfig, out: Path) -> dict[str, dict[int, dict[str, torch.Tensor]]]:
     """runs[algo][seed] = per-episode metrics: from ``sweep_dir`` or trained here."""
     runs: dict[str, dict[int, dict[str, torch.Tensor]]] = {}
-    if sweep_dirs(cfg):
-        dirs = sorted(p.parent for d in sweep_dirs(cfg) for p in d.glob("*/resolved_config.yaml"))
+    sweeps = sweep_dirs(cfg)
+    if sweeps:
+        dirs = sorted(p.parent for d in sweeps for p in d.glob("*/resolved_config.yaml"))
         if not dirs:
             raise ValueError(f"sweep_dir={cfg.sweep_dir!r}: no training runs found")
         for d in dirs:

@@ -45,9 +45,10 @@ def checkpoints(cfg: DictConfig, out: Path) -> list[tuple[float, int, str]]:
 
     Sweep runs of another algorithm than ``algo`` are skipped, so a mixed training sweep (the KbDDPG
     runs of the Figure 11/12 sweep train at the default alpha) can add its runs to this figure."""
-    if sweep_dirs(cfg):
+    sweeps = sweep_dirs(cfg)
+    if sweeps:
         found = []
-        for d in sweep_dirs(cfg):
+        for d in sweeps:
             for ckpt in sorted(d.glob("*/checkpoint.pt")):
                 state = load_checkpoint(ckpt, None, key="sweep_dir")
                 if state["algo"] != str(cfg.algo):
