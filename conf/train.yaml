@@ -19,6 +19,7 @@ use_predictor: true     # Sec 3.3: GP fill of the lost target's position (predic
 eval_every: 5           # episodes between evaluations on the fixed suite (eval.csv); 0 = off
 eval_episodes: 16       # worlds in that suite
 eval_suite_seed: 1000   # its seed (the uav_torchrl.evaluate default: the same worlds)
+final_eval_episodes: 32 # at the end: the starting and the trained actor on this many suite worlds (before_after.json); 0 = off
 logger: csv             # csv | tensorboard | wandb | none: TorchRL logger under <run>/logs (episodes.csv is always written)
 wandb_online: false     # wandb runs offline (no network needed) unless true
 progress: true          # tqdm progress bar over episodes

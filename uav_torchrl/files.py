@@ -3,6 +3,7 @@ matplotlib on the Agg backend; shared by training, evaluation, pictures and the 
 
 from __future__ import annotations
 
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -49,3 +50,14 @@ def save_figure(fig: Any, path: Path, dpi: float | str = 110) -> Path:
     pyplot().close(fig)
     os.replace(tmp, path)
     return path
+
+
+def strict_json(value: Any) -> Any:
+    """``value`` with every NaN float replaced by None, recursively (strict JSON has no NaN)."""
+    if isinstance(value, dict):
+        return {k: strict_json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [strict_json(v) for v in value]
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    return value

@@ -8,11 +8,13 @@ the soft target update), and log one CSV row per finished episode. Writes ``epis
 
 from __future__ import annotations
 
+import copy
 import csv
 import json
 import math
 import time
 from pathlib import Path
+from typing import Any
 
 import hydra
 import torch
@@ -35,10 +37,12 @@ from uav_torchrl.algos import (
     save_checkpoint,
 )
 from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT
-from uav_torchrl.algos.factory import OBS
+from uav_torchrl.algos.diagnostics import DIAGNOSTIC_FIELDS, held_out_diagnostics
+from uav_torchrl.algos.factory import OBS, bound_stats
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
-from uav_torchrl.files import atomic_torch_save, atomic_write, pyplot, save_figure
+from uav_torchrl.experiments.stats import mean_ci
+from uav_torchrl.files import atomic_torch_save, atomic_write, pyplot, save_figure, strict_json
 from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor, predict_config
 from uav_torchrl.validation import integer_at_least, positive_number
 
@@ -54,11 +58,19 @@ LOG_FIELDS = (
     "loss_value",
     "loss_actor",
     "env_steps_per_s",
+    "q_pred",
+    "q_target",
+    "actor_grad_norm",
+    "zero_grad_share",
 )
+#: per-update diagnostics, logged per episode as their mean over the updates since the previous row
+UPDATE_DIAGNOSTICS = ("q_pred", "q_target", "actor_grad_norm", "zero_grad_share")
 #: what the replay buffer keeps of a transition: all DDPGLoss reads (the raw env keys, e.g. the 100-point
 #: UAV history, would make a 100k buffer and its checkpoint ~15x larger)
 BUFFER_KEYS = (OBS, "action", ("next", OBS), ("next", "reward"), ("next", "done"), ("next", "terminated"))
 EVAL_FIELDS = ("coverage", "search_success_rate", "tracking_steps", "collision_rate", "episode_reward")
+#: held-out diagnostics logged beside each evaluation (uav_torchrl.algos.diagnostics)
+DIAG_EPISODES, DIAG_SEED = 8, 90_000
 LOGGERS = ("csv", "tensorboard", "wandb", "none")
 
 
@@ -71,10 +83,12 @@ def validate(cfg: DictConfig) -> None:
     integer_at_least("batch_size", cfg.batch_size)
     integer_at_least("buffer_size", cfg.buffer_size)
     integer_at_least("warmup_frames", cfg.warmup_frames, minimum=0)
-    integer_at_least("updates_per_frame", cfg.updates_per_frame, minimum=0)
+    if not isinstance(cfg.updates_per_frame, int | float) or not 0 <= float(cfg.updates_per_frame) <= 64:
+        raise ValueError(f"updates_per_frame={cfg.updates_per_frame!r}: must be a number in [0, 64]")
     integer_at_least("checkpoint_every", cfg.checkpoint_every)
     integer_at_least("eval_every", cfg.eval_every, minimum=0)
     integer_at_least("eval_episodes", cfg.eval_episodes)
+    integer_at_least("final_eval_episodes", cfg.get("final_eval_episodes", 0), minimum=0)
     integer_at_least("algo.actor_delay_frames", cfg.algo.get("actor_delay_frames", 0), minimum=0)
     if str(cfg.logger) not in LOGGERS:
         raise ValueError(f"logger={cfg.logger!r}: unknown logger, expected one of {LOGGERS}")
@@ -85,6 +99,7 @@ def validate(cfg: DictConfig) -> None:
         raise ValueError(f"batch_size={cfg.batch_size}: larger than buffer_size={cfg.buffer_size}")
     for key in ("lr_actor", "lr_critic", "tau", "gamma"):
         positive_number(f"algo.{key}", cfg.algo[key])
+    positive_number("algo.reward_scale", cfg.algo.get("reward_scale", 1.0))
 
 
 def collect_demonstrations(env, episodes: int, max_frames: int) -> TensorDictBase:
@@ -103,14 +118,21 @@ def update(
     demo: TensorDictBase | None,
     bc_weight: float,
     train_actor: bool = True,
+    reward_scale: float = 1.0,
 ) -> dict[str, float]:
     """One DDPG update (critic and actor, then the soft target update); DDPGfD adds a behaviour-cloning
     term on the demonstration part of the batch. The actor loss sees the critic detached (DDPGLoss) and
     the critic loss uses the target actor, so the summed backward gives each its own gradient.
-    ``train_actor=False`` updates the critic only (the actor-delay warm-up)."""
+    ``train_actor=False`` updates the critic only (the actor-delay warm-up). ``reward_scale`` multiplies
+    the rewards the critic learns from (the logged episode rewards are not scaled).
+
+    Returns the losses and the diagnostics of this batch: mean predicted and target Q, the actor's
+    gradient norm and the share of the batch whose actor gradient the action bound zeroed."""
     if demo is not None:  # collector data carry extra keys (trajectory ids): keep the shared ones
         keys = sorted(set(batch.keys(True, True)) & set(demo.keys(True, True)), key=str)
         batch = torch.cat((batch.select(*keys), demo.select(*keys)), dim=0)
+    if reward_scale != 1.0:
+        batch.set(("next", "reward"), batch.get(("next", "reward")) * reward_scale)
     out = loss(batch)
     actor_loss = out["loss_actor"]
     if demo is not None:
@@ -120,12 +142,55 @@ def update(
     # same storage), so an in-place critic step first would invalidate its graph
     opt_critic.zero_grad()
     opt_actor.zero_grad()
-    (out["loss_value"] + actor_loss if train_actor else out["loss_value"]).backward()
+    (out["loss_value"] + actor_loss).backward()  # the actor's gradient is measured even when not stepped
+    grads = [p.grad for g in opt_actor.param_groups for p in g["params"] if p.grad is not None]
+    grad_norm = float(torch.linalg.vector_norm(torch.stack([g.norm() for g in grads]))) if grads else 0.0
     opt_critic.step()
     if train_actor:
         opt_actor.step()
     updater.step()
-    return {"loss_value": float(out["loss_value"].detach()), "loss_actor": float(actor_loss.detach())}
+    stats = bound_stats(loss.actor_network)
+    return {
+        "loss_value": float(out["loss_value"].detach()),
+        "loss_actor": float(actor_loss.detach()),
+        "q_pred": float(out["pred_value"].detach().mean()),
+        "q_target": float(out["target_value"].detach().mean()),
+        "actor_grad_norm": grad_norm,
+        "zero_grad_share": stats["blocked"] if stats is not None else math.nan,
+    }
+
+
+#: metrics compared by the end-of-run evaluation of the starting and the trained actor
+COMPARE_FIELDS = ("tracking_steps", "search_success", "coverage", "collision", "reward")
+
+
+def compare_to_start(
+    start: TrainedAgent, trained: TrainedAgent, env_config: EnvConfig, episodes: int, suite_seed: int
+) -> dict[str, dict[str, Any]]:
+    """Both actors on the same fixed suite (uav_torchrl.evaluate): per metric the mean and 95% interval of
+    each and of the paired per-world difference (trained - start), and a verdict line on tracking steps
+    and collisions (``helped`` needs the difference's interval above 0 and no more collisions)."""
+    from uav_torchrl.evaluate import evaluate_policy
+
+    _, a = evaluate_policy("start", env_config, episodes, suite_seed=suite_seed, agent=start)
+    _, b = evaluate_policy("trained", env_config, episodes, suite_seed=suite_seed, agent=trained)
+    out: dict[str, dict[str, Any]] = {}
+    for k in COMPARE_FIELDS:
+        out[k] = {"start": mean_ci(a[k]), "trained": mean_ci(b[k]), "difference": mean_ci(b[k] - a[k])}
+    track, coll = out["tracking_steps"]["difference"], out["collision"]["difference"]
+    if track["ci_low"] > 0 and coll["mean"] <= 0:
+        verdict = "helped"
+    elif track["ci_high"] < 0 or coll["ci_low"] > 0:
+        verdict = "hurt"
+    else:
+        verdict = "no clear difference"
+    out["verdict"] = {
+        "text": f"training {verdict}: tracking steps {track['mean']:+.1f} [{track['ci_low']:+.1f}, "
+        f"{track['ci_high']:+.1f}], collision rate {coll['mean']:+.3f} (paired over {episodes} suite worlds, "
+        f"seed {suite_seed})",
+        "helped": verdict == "helped",
+    }
+    return out
 
 
 def make_logger(cfg: DictConfig, out: Path):
@@ -178,6 +243,7 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     n = int(cfg.num_envs)
     env = make_env(env_config, config["state"], n, int(cfg.seed), fill)
     actor, critic = make_actor(algo, env), make_critic(algo, env)
+    start_actor = copy.deepcopy(actor)  # the policy training starts from (KbDDPG: the prior), for the end
     loss, updater = make_loss(actor, critic, float(algo.gamma), float(algo.tau))
     explore = make_exploration(actor, env, algo)
     betas = tuple(float(b) for b in algo.betas)
@@ -233,15 +299,21 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     with open(log_path, "w", newline="") as f:  # rewritten from the (resumed) log: never half a row
         writer = csv.writer(f)
         writer.writerow(LOG_FIELDS)
-        writer.writerows([r[k] for k in LOG_FIELDS] for r in rows)
-    eval_fields = ("episode", *(f"{k}{s}" for k in EVAL_FIELDS for s in ("", "_ci_low", "_ci_high")))
+        writer.writerows([r.get(k, math.nan) for k in LOG_FIELDS] for r in rows)
+    eval_fields = (
+        "episode",
+        *(f"{k}{s}" for k in EVAL_FIELDS for s in ("", "_ci_low", "_ci_high")),
+        *DIAGNOSTIC_FIELDS,
+    )
     with open(eval_path, "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(eval_fields)
-        writer.writerows([r[k] for k in eval_fields] for r in evals)
+        writer.writerows([r.get(k, math.nan) for k in eval_fields] for r in evals)
     start, losses = time.perf_counter(), {"loss_value": math.nan, "loss_actor": math.nan}
     clock = {"collect_s": 0.0, "update_s": 0.0, "eval_s": 0.0}
     actor_from = int(cfg.warmup_frames) + int(algo.get("actor_delay_frames", 0))
+    reward_scale = float(algo.get("reward_scale", 1.0))
+    diag_sum, diag_n, update_carry = dict.fromkeys(UPDATE_DIAGNOSTICS, 0.0), 0, 0.0
 
     def checkpoint() -> None:
         save_checkpoint(
@@ -285,6 +357,21 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
             row[k], row[f"{k}_ci_low"], row[f"{k}_ci_high"] = (summary[k][s] for s in ("mean", "ci_low", "ci_high"))
             if logger is not None:
                 logger.log_scalar(f"eval/{k}", row[k], step=len(rows))
+        diag = held_out_diagnostics(
+            actor,
+            critic,
+            agent,
+            env_config,
+            DIAG_EPISODES,
+            DIAG_SEED,
+            float(algo.gamma),
+            num_windows=int(cfg.state.num_windows),
+            reward_scale=reward_scale,
+        )
+        row.update(diag)
+        if logger is not None:
+            for k, v in diag.items():
+                logger.log_scalar(f"diagnostics/{k}", v, step=len(rows))
         evals.append(row)
         with open(eval_path, "a", newline="") as f:
             csv.writer(f).writerow([row[k] for k in eval_fields])
@@ -302,12 +389,26 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
         explore[1].step(data.numel())
         if len(buffer) >= max(int(cfg.warmup_frames), int(cfg.batch_size)):
             bc = float(algo.get("bc_weight", 0.0))
-            for _ in range(data.numel() * int(cfg.updates_per_frame)):
+            update_carry += data.numel() * float(cfg.updates_per_frame)  # fractional rates accumulate
+            for _ in range(int(update_carry)):
                 demo = demos.sample(n_demo) if demos is not None else None
-                losses = update(
-                    loss, updater, opt_actor, opt_critic, buffer.sample(), demo, bc, train_actor=frames >= actor_from
+                result = update(
+                    loss,
+                    updater,
+                    opt_actor,
+                    opt_critic,
+                    buffer.sample(),
+                    demo,
+                    bc,
+                    train_actor=frames >= actor_from,
+                    reward_scale=reward_scale,
                 )
+                losses = {k: result[k] for k in ("loss_value", "loss_actor")}
+                for k in UPDATE_DIAGNOSTICS:
+                    diag_sum[k] += result[k]
+                diag_n += 1
                 updates += 1
+            update_carry -= int(update_carry)
         clock["update_s"] += time.perf_counter() - t1
         nxt = data["next"]
         for t in range(data.shape[1]):  # episode bookkeeping, one column of steps at a time
@@ -324,7 +425,9 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
                     "length": float(nxt["step_count"][w, t, 0]),
                     **losses,
                     "env_steps_per_s": frames / max(time.perf_counter() - start, 1e-9),
+                    **{k: diag_sum[k] / diag_n if diag_n else math.nan for k in UPDATE_DIAGNOSTICS},
                 }
+                diag_sum, diag_n = dict.fromkeys(UPDATE_DIAGNOSTICS, 0.0), 0
                 rows.append(row)
                 bar.update(1)
                 ret[w], track[w] = 0.0, 0.0
@@ -356,6 +459,11 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     }
     atomic_write(out / "timing.json", json.dumps(timing, indent=2))
     plot_training(rows, out / "training.png", str(algo.name))
+    if int(cfg.final_eval_episodes):  # the same (final) GP predictor behind both: only the actor differs
+        gp = fill.predictor.state_dict() if fill is not None else None
+        agents = [TrainedAgent(a, config["state"], config["predict"], gp) for a in (start_actor, actor)]
+        result = compare_to_start(*agents, env_config, int(cfg.final_eval_episodes), int(cfg.eval_suite_seed))
+        atomic_write(out / "before_after.json", json.dumps(strict_json(result), indent=2, allow_nan=False))
     return rows
 
 
@@ -379,7 +487,9 @@ def plot_training(rows: list[dict[str, float]], path: Path, label: str) -> None:
 
 
 @hydra.main(version_base=None, config_path=CONF_DIR, config_name="train")
-def main(cfg: DictConfig) -> None:
+def main(cfg: DictConfig) -> float | None:
+    """Hydra entry point. Returns the trained actor's mean tracking steps on the final fixed suite (the
+    objective a sweeper such as Optuna maximises), or None when ``final_eval_episodes=0``."""
     out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
     rows = train(cfg, out)
     first, last = rows[: max(1, len(rows) // 10)], rows[-max(1, len(rows) // 10) :]
@@ -395,7 +505,21 @@ def main(cfg: DictConfig) -> None:
         f"  wall {timing['wall_s']:.0f} s; env + transforms + GP {100 * timing['env_share_of_training']:.1f}% of the"
         f" training time (updates {timing['update_s']:.0f} s, evaluation {timing['eval_s']:.0f} s)"
     )
-    print(f"wrote {out}/episodes.csv, eval.csv, timing.json, actor.pt, critic.pt, training.png")
+    ba, objective = out / "before_after.json", None
+    if ba.exists():
+        result = json.loads(ba.read_text())
+        print("  fixed suite, start -> trained actor (mean [95% CI]):")
+        for k in COMPARE_FIELDS:
+            s, t = result[k]["start"], result[k]["trained"]
+            print(
+                f"    {k:15s} {s['mean']:8.3f} [{s['ci_low']:.3f}, {s['ci_high']:.3f}]  ->"
+                f"  {t['mean']:8.3f} [{t['ci_low']:.3f}, {t['ci_high']:.3f}]"
+            )
+        print(f"  {result['verdict']['text']}")
+        print("  (training-episode columns above are single noisy worlds; the suite numbers are the measure)")
+        objective = float(result["tracking_steps"]["trained"]["mean"])
+    print(f"wrote {out}/episodes.csv, eval.csv, timing.json, actor.pt, critic.pt, training.png, before_after.json")
+    return objective
 
 
 if __name__ == "__main__":

@@ -11,3 +11,6 @@ sigma_init: 0.3
 sigma_end: 0.05
 annealing_steps: 20000
 actor_delay_frames: 0        # critic-only updates for this many frames after warm-up
+reward_scale: 1.0            # rewards the critic learns from are multiplied by this (1 = the paper's Table 1 rewards)
+critic_activation: tanh      # critic hidden activation: tanh (torchrl MLP's default, the paper-literal set-up) | relu
+critic_layer_norm: false     # LayerNorm after each critic hidden layer

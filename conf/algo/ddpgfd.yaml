@@ -14,3 +14,6 @@ actor_delay_frames: 0        # critic-only updates for this many frames after wa
 demo_episodes: 4            # demonstrator episodes stored before training
 demo_ratio: 0.25            # fraction of every batch drawn from the demonstrations
 bc_weight: 1.0              # weight of the behaviour-cloning loss ||pi(s) - a_demo||^2 on them
+reward_scale: 1.0            # rewards the critic learns from are multiplied by this (1 = the paper's Table 1 rewards)
+critic_activation: tanh      # critic hidden activation: tanh (torchrl MLP's default, the paper-literal set-up) | relu
+critic_layer_norm: false     # LayerNorm after each critic hidden layer

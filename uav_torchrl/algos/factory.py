@@ -25,6 +25,9 @@ from uav_torchrl.transforms import PolicyObservation, make_state_transforms
 ALGOS = ("ddpg", "kan_ddpg", "kbddpg", "ddpgfd")
 KAN_IMPLS = ("lean", "pykan")  # LeanKAN (vectorised) or pykan's MultKAN itself (the reference)
 OBS = "policy_observation"
+#: hidden activation of the critic (algo.critic_activation); tanh is torchrl MLP's default, which the
+#: paper-literal set-up has always used
+CRITIC_ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU}
 
 
 def check_algo(name: str) -> str:
@@ -45,17 +48,65 @@ def make_env(
     return TransformedEnv(base, make_state_transforms(env_config, state, predictor_fill))
 
 
-class _Clamp(nn.Module):
-    """Clips the network output to the action bounds (the prior policy is defined clipped)."""
+BOUNDS = ("clamp", "inward")  # how KAN actors keep the action in range (algo.action_bound)
 
-    def __init__(self, net: nn.Module, low: torch.Tensor, high: torch.Tensor) -> None:
+
+class _BoundGradient(torch.autograd.Function):
+    """Clip to [low, high] forward; backward passes the gradient inside the range and, with
+    ``inward``, also outside it where a descent step moves the raw output back towards the range
+    (Hausknecht & Stone's "inverting gradients" without the scaling). Records the share of samples
+    whose gradient it blocks in ``stats["blocked"]`` (the diagnostics read it)."""
+
+    @staticmethod
+    def forward(ctx, raw, low, high, inward, stats):  # noqa: D102
+        ctx.save_for_backward(raw, low, high)
+        ctx.inward, ctx.stats = inward, stats
+        return torch.maximum(torch.minimum(raw, high), low)
+
+    @staticmethod
+    def backward(ctx, grad):  # noqa: D102
+        raw, low, high = ctx.saved_tensors
+        blocked = blocked_mask(raw, low, high, grad, ctx.inward)
+        ctx.stats["blocked"] = float(blocked.float().mean())
+        return grad * ~blocked, None, None, None, None
+
+
+def blocked_mask(
+    raw: torch.Tensor, low: torch.Tensor, high: torch.Tensor, grad: torch.Tensor, inward: bool
+) -> torch.Tensor:
+    """Where the action bound zeroes the loss gradient ``grad`` (d loss / d action) of a raw output:
+    outside [low, high]; with ``inward``, only where a descent step (raw -= lr * grad) moves raw
+    further out (above with grad < 0, below with grad > 0)."""
+    outside = (raw < low) | (raw > high)
+    if inward:
+        outside = ((raw > high) & (grad <= 0)) | ((raw < low) & (grad >= 0))
+    return outside
+
+
+class ActionBound(nn.Module):
+    """The KAN actor's output clipped to the action bounds (the prior policy is defined clipped).
+
+    ``mode="clamp"`` (the paper-literal set-up) passes zero gradient wherever the raw output is out
+    of range; ``mode="inward"`` keeps the same forward value but lets the gradient through where it
+    points back into the range, so states where the prior saturates (near obstacles) still train the
+    actor. ``stats["blocked"]`` is the share of the last backward's batch whose gradient was zeroed.
+    """
+
+    def __init__(self, net: nn.Module, low: torch.Tensor, high: torch.Tensor, mode: str = "clamp") -> None:
         super().__init__()
-        self.net = net
+        if mode not in BOUNDS:
+            raise ValueError(f"algo.action_bound={mode!r}: expected one of {BOUNDS}")
+        self.net, self.mode = net, mode
         self.register_buffer("low", low.clone())
         self.register_buffer("high", high.clone())
+        self.stats: dict[str, float] = {"blocked": float("nan")}
+
+    def raw(self, obs: torch.Tensor) -> torch.Tensor:
+        """The network output before the bound."""
+        return self.net(obs)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return torch.maximum(torch.minimum(self.net(obs), self.high), self.low)
+        return _BoundGradient.apply(self.net(obs), self.low, self.high, self.mode == "inward", self.stats)
 
 
 class _Pykan(nn.Module):
@@ -78,9 +129,13 @@ class _TanhScale(nn.Module):
         self.net = net
         self.register_buffer("centre", (high + low) / 2)
         self.register_buffer("radius", (high - low) / 2)
+        self.stats: dict[str, float] = {"blocked": float("nan")}
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return self.centre + self.radius * torch.tanh(self.net(obs))
+        pre = self.net(obs)
+        if torch.is_grad_enabled():  # |pre| > 3.8: tanh' < 0.002, an effectively zero actor gradient
+            self.stats["blocked"] = float((pre.detach().abs() > 3.8).float().mean())
+        return self.centre + self.radius * torch.tanh(pre)
 
 
 def make_actor(algo: Mapping[str, Any], env: TransformedEnv) -> TensorDictModule:
@@ -110,7 +165,8 @@ def make_actor(algo: Mapping[str, Any], env: TransformedEnv) -> TensorDictModule
         impl = str(algo.get("kan_impl", "lean"))
         if impl not in KAN_IMPLS:
             raise ValueError(f"algo.kan_impl={impl!r}: expected one of {KAN_IMPLS}")
-        net = _Clamp(LeanKAN(kan) if impl == "lean" else _Pykan(kan), low, high)
+        bound = str(algo.get("action_bound", "clamp"))
+        net = ActionBound(LeanKAN(kan) if impl == "lean" else _Pykan(kan), low, high, bound)
     return TensorDictModule(net, in_keys=[OBS], out_keys=["action"])
 
 
@@ -118,7 +174,13 @@ def make_critic(algo: Mapping[str, Any], env: TransformedEnv) -> ValueOperator:
     """Q(s, a): an MLP with 512 hidden units (Sec 4.1) on the state and the action."""
     n_in = env.observation_spec[OBS].shape[-1] + env.action_spec.shape[-1]
     cells = [int(c) for c in algo.get("critic_cells", [512, 512])]
-    net = MLP(in_features=n_in, out_features=1, num_cells=cells)
+    act = str(algo.get("critic_activation", "tanh"))
+    if act not in CRITIC_ACTIVATIONS:
+        raise ValueError(f"algo.critic_activation={act!r}: expected one of {tuple(CRITIC_ACTIVATIONS)}")
+    kw: dict[str, Any] = {"activation_class": CRITIC_ACTIVATIONS[act]}
+    if bool(algo.get("critic_layer_norm", False)):  # LayerNorm after each hidden linear layer
+        kw.update(norm_class=nn.LayerNorm, norm_kwargs=[{"normalized_shape": c} for c in cells])
+    net = MLP(in_features=n_in, out_features=1, num_cells=cells, **kw)
 
     class _Q(nn.Module):
         def __init__(self) -> None:
@@ -129,6 +191,15 @@ def make_critic(algo: Mapping[str, Any], env: TransformedEnv) -> ValueOperator:
             return self.net(torch.cat((obs, action), dim=-1))
 
     return ValueOperator(_Q(), in_keys=[OBS, "action"])
+
+
+def bound_stats(actor: nn.Module) -> dict[str, float] | None:
+    """The action bound's statistics dict of an actor (``blocked``: share of the last batch whose
+    actor gradient the bound zeroed), or None if it has no bound."""
+    for m in actor.modules():
+        if isinstance(m, ActionBound | _TanhScale):
+            return m.stats
+    return None
 
 
 def make_loss(actor: TensorDictModule, critic: ValueOperator, gamma: float, tau: float) -> tuple[DDPGLoss, SoftUpdate]:

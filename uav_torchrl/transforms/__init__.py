@@ -11,7 +11,7 @@ from uav_torchrl.envs import EnvConfig
 
 from .state import DynamicWindowAverage, PolicyObservation, TrajectoryCentering, window_sizes
 
-STATE_DEFAULTS: dict[str, Any] = {"w0": 1, "d": 4, "u": 3, "num_windows": 12, "normalise": True}
+STATE_DEFAULTS: dict[str, Any] = {"w0": 1, "d": 4, "u": 3, "num_windows": 12, "normalise": True, "frame": "world"}
 
 
 def make_state_transforms(
@@ -46,7 +46,7 @@ def make_state_transforms(
     keys = ("h_s", "obstacle_obs", "target_obs", "obstacle_visible", flag)
     policy_obs = PolicyObservation(cfg["num_windows"], history_scale=history_scale, rho_scale=rho_scale, in_keys=keys)
     first = [predictor_fill] if predictor_fill is not None else []
-    return Compose(*first, TrajectoryCentering(), windows, policy_obs)
+    return Compose(*first, TrajectoryCentering(frame=str(cfg["frame"])), windows, policy_obs)
 
 
 __all__ = [

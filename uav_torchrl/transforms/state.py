@@ -24,14 +24,41 @@ class _StatelessTransform(Transform):
         return self._call(tensordict_reset)
 
 
-class TrajectoryCentering(_StatelessTransform):
-    """p_center(j) = p_j - p_t: the UAV history [..., H, 2] (oldest first) relative to the newest point."""
+FRAMES = ("world", "body")  # frame of the centred history (state.frame)
 
-    def __init__(self, in_key: str = "uav_history", out_key: str = "uav_history_centred") -> None:
+
+class TrajectoryCentering(_StatelessTransform):
+    """p_center(j) = p_j - p_t: the UAV history [..., H, 2] (oldest first) relative to the newest point.
+
+    ``frame="world"`` (Sec 3.1 as written) keeps the world axes; ``frame="body"`` also rotates by the
+    UAV's heading theta_t, R(-theta_t) (p_j - p_t), so the history is expressed in the frame the
+    bearings phi_g, phi_o are measured in and the state no longer reveals the compass heading.
+    """
+
+    def __init__(
+        self,
+        in_key: str = "uav_history",
+        out_key: str = "uav_history_centred",
+        frame: str = "world",
+        heading_key: str = "uav_heading",
+    ) -> None:
+        if frame not in FRAMES:
+            raise ValueError(f"state.frame={frame!r}: expected one of {FRAMES}")
+        self.frame, self.heading_key = frame, heading_key
         super().__init__(in_keys=[in_key], out_keys=[out_key])
 
     def _apply_transform(self, history: torch.Tensor) -> torch.Tensor:
         return history - history[..., -1:, :]
+
+    def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
+        centred = self._apply_transform(next_tensordict.get(self.in_keys[0]))
+        if self.frame == "body":
+            theta = next_tensordict.get(self.heading_key).to(centred.dtype)  # [..., 1]
+            c, s = torch.cos(theta), torch.sin(theta)
+            x, y = centred[..., 0], centred[..., 1]
+            centred = torch.stack((c * x + s * y, -s * x + c * y), dim=-1)
+        next_tensordict.set(self.out_keys[0], centred)
+        return next_tensordict
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
         src = observation_spec[self.in_keys[0]]

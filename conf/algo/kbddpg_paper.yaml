@@ -1,0 +1,22 @@
+# KbDDPG as the paper states it (Sec 3.5, Table 1), kept runnable beside the improved default
+# (conf/algo/kbddpg.yaml): python -m uav_torchrl.train algo=kbddpg_paper state=paper. The 5,000-frame actor
+# delay is not in the paper; it was our default before issue 12 and stays here so earlier numbers reproduce.
+name: kbddpg
+prior: "phi_g - 10*phi_o"   # Sec 4.1 prior over policy_observation entries (k_p = 10)
+extra_nodes: 2              # Sec 4.1: KAN nodes added after embedding the prior
+kan_impl: lean              # lean (vectorised LeanKAN) | pykan (pykan's MultKAN, the reference, ~7x slower)
+lr_actor: 5.0e-4            # Table 1 l_a
+lr_critic: 2.0e-3           # Table 1 l_c
+betas: [0.9, 0.999]         # Table 1 Adam beta
+gamma: 0.99                 # Table 1
+tau: 0.005                  # Table 1 soft update
+critic_cells: [512, 512]    # Sec 4.1: 512 hidden units
+sigma_init: 0.3             # Gaussian exploration noise, annealed
+sigma_end: 0.05
+annealing_steps: 20000
+actor_delay_frames: 5000     # critic-only updates for 10 episodes after warm-up: the actor stays the prior until the critic has learnt
+seed: ${seed}               # KAN / spline initialisation seed: the run seed
+reward_scale: 1.0            # rewards the critic learns from are multiplied by this (1 = the paper's Table 1 rewards)
+critic_activation: tanh      # critic hidden activation: tanh (torchrl MLP's default, the paper-literal set-up) | relu
+critic_layer_norm: false     # LayerNorm after each critic hidden layer
+action_bound: clamp          # clamp: zero actor gradient outside [-omega_max, omega_max] | inward: passes it where it points back in

@@ -1,0 +1,192 @@
+"""The learning fixes of issue 12, one key each, and the diagnostics that motivated them."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from tensordict import TensorDict
+
+from uav_torchrl.algos import make_actor, make_critic, make_env, make_loss
+from uav_torchrl.algos.diagnostics import compass_r, discounted_returns, held_out_diagnostics, prior_action
+from uav_torchrl.algos.factory import ActionBound, blocked_mask
+from uav_torchrl.baselines import PriorPolicy
+from uav_torchrl.envs import EnvConfig
+from uav_torchrl.train import update
+from uav_torchrl.transforms import TrajectoryCentering
+
+ALGO = {
+    "name": "kbddpg",
+    "prior": "phi_g - 10*phi_o",
+    "extra_nodes": 2,
+    "lr_actor": 5e-4,
+    "lr_critic": 2e-3,
+    "betas": [0.9, 0.999],
+    "gamma": 0.99,
+    "tau": 0.005,
+    "critic_cells": [32, 32],
+    "sigma_init": 0.3,
+    "sigma_end": 0.05,
+    "annealing_steps": 100,
+    "seed": 0,
+}
+
+
+class _Raw(torch.nn.Module):
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x
+
+
+def _bound_grad(mode: str, raw: list[float], upstream: list[float]) -> tuple[torch.Tensor, torch.Tensor, float]:
+    x = torch.tensor(raw)[:, None].requires_grad_(True)
+    bound = ActionBound(_Raw(), torch.tensor([-1.0]), torch.tensor([1.0]), mode)
+    y = bound(x)
+    y.backward(torch.tensor(upstream)[:, None])
+    return y.detach().squeeze(1), x.grad.squeeze(1), bound.stats["blocked"]
+
+
+def test_clamp_bound_zeroes_the_gradient_outside_the_range():
+    y, g, blocked = _bound_grad("clamp", [-3.0, 0.5, 2.0, 2.0], [1.0, 1.0, 1.0, -1.0])
+    assert torch.equal(y, torch.tensor([-1.0, 0.5, 1.0, 1.0]))
+    assert torch.equal(g, torch.tensor([0.0, 1.0, 0.0, 0.0]))
+    assert blocked == pytest.approx(0.75)
+
+
+def test_inward_bound_passes_the_gradient_that_points_back_into_the_range():
+    # loss gradient +1 above the bound: a descent step lowers raw (inward) -> passed; -1 pushes out -> blocked
+    y, g, blocked = _bound_grad("inward", [-3.0, -3.0, 0.5, 2.0, 2.0], [-1.0, 1.0, 1.0, 1.0, -1.0])
+    assert torch.equal(y, torch.tensor([-1.0, -1.0, 0.5, 1.0, 1.0]))  # same forward value as clamp
+    assert torch.equal(g, torch.tensor([-1.0, 0.0, 1.0, 1.0, 0.0]))
+    assert blocked == pytest.approx(0.4)
+    assert torch.equal(
+        blocked_mask(torch.tensor([2.0]), torch.tensor([-1.0]), torch.tensor([1.0]), torch.tensor([0.5]), False),
+        torch.tensor([True]),
+    )
+
+
+def test_bad_bound_is_named():
+    with pytest.raises(ValueError, match="algo.action_bound='soft'"):
+        ActionBound(_Raw(), torch.tensor([-1.0]), torch.tensor([1.0]), "soft")
+
+
+def test_action_bound_key_reaches_the_kbddpg_actor():
+    env = make_env(EnvConfig(), None, num_envs=2, seed=0)
+    bounds = [m for m in make_actor({**ALGO, "action_bound": "inward"}, env).modules() if isinstance(m, ActionBound)]
+    assert [b.mode for b in bounds] == ["inward"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    theta=st.floats(-math.pi, math.pi),
+    turn=st.floats(-math.pi, math.pi),
+    shift=st.tuples(st.floats(-50, 50), st.floats(-50, 50)),
+    seed=st.integers(0, 2**16),
+)
+def test_body_frame_history_is_invariant_to_rotating_and_moving_the_world(theta, turn, shift, seed):
+    g = torch.Generator().manual_seed(seed)
+    hist = torch.cumsum(torch.randn(1, 10, 2, generator=g, dtype=torch.float64), dim=1)
+    rot = torch.tensor([[math.cos(turn), -math.sin(turn)], [math.sin(turn), math.cos(turn)]], dtype=torch.float64)
+    moved = hist @ rot.T + torch.tensor(shift, dtype=torch.float64)
+    body = TrajectoryCentering(frame="body")
+
+    def run(h: torch.Tensor, heading: float) -> torch.Tensor:
+        td = TensorDict({"uav_history": h, "uav_heading": torch.tensor([[heading]], dtype=torch.float64)}, [1])
+        return body._call(td)["uav_history_centred"]
+
+    assert torch.allclose(run(hist, theta), run(moved, theta + turn), atol=1e-8)
+
+
+def test_body_frame_puts_the_past_of_a_straight_flight_behind_the_uav():
+    theta = 0.7
+    steps = torch.arange(5, dtype=torch.float64)[:, None] * torch.tensor([math.cos(theta), math.sin(theta)])
+    td = TensorDict({"uav_history": steps[None], "uav_heading": torch.tensor([[theta]], dtype=torch.float64)}, [1])
+    out = TrajectoryCentering(frame="body")._call(td)["uav_history_centred"][0]
+    assert torch.allclose(out, torch.stack((torch.arange(-4.0, 1.0), torch.zeros(5)), 1).double(), atol=1e-6)
+    world = TrajectoryCentering()._call(td.clone())["uav_history_centred"][0]
+    assert torch.allclose(world, steps - steps[-1])
+    with pytest.raises(ValueError, match="state.frame='north'"):
+        TrajectoryCentering(frame="north")
+
+
+def test_state_frame_key_reaches_the_env_transforms():
+    env = make_env(EnvConfig(), {"frame": "body"}, num_envs=2, seed=0)
+    assert any(getattr(t, "frame", None) == "body" for t in env.transform)
+
+
+def test_reward_scale_multiplies_the_rewards_the_critic_sees():
+    env = make_env(EnvConfig(max_steps=20), None, num_envs=4, seed=0)
+    batch = env.rollout(20, PriorPolicy(), break_when_any_done=False).reshape(-1)
+    seen = []
+
+    class Spy(torch.nn.Module):
+        def __init__(self, inner):
+            super().__init__()
+            self.inner = inner
+            self.actor_network = inner.actor_network
+
+        def forward(self, td):
+            seen.append(td.get(("next", "reward")).clone())
+            return self.inner(td)
+
+    actor, critic = make_actor(ALGO, env), make_critic(ALGO, env)
+    loss, updater = make_loss(actor, critic, 0.99, 0.005)
+    opt_a = torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), lr=1e-3)
+    opt_c = torch.optim.Adam(loss.value_network_params.flatten_keys().values(), lr=1e-3)
+    out = update(Spy(loss), updater, opt_a, opt_c, batch.clone(), None, 0.0, reward_scale=0.1)
+    assert torch.allclose(seen[0], 0.1 * batch.get(("next", "reward")))
+    assert set(out) >= {"q_pred", "q_target", "actor_grad_norm", "zero_grad_share"}
+    assert out["actor_grad_norm"] > 0 and 0.0 <= out["zero_grad_share"] <= 1.0
+
+
+@pytest.mark.parametrize(
+    "key,value,layer", [("critic_activation", "relu", torch.nn.ReLU), ("critic_layer_norm", True, torch.nn.LayerNorm)]
+)
+def test_critic_keys_change_the_critic(key, value, layer):
+    env = make_env(EnvConfig(), None, num_envs=2, seed=0)
+    assert not any(isinstance(m, layer) for m in make_critic(ALGO, env).modules())
+    assert any(isinstance(m, layer) for m in make_critic({**ALGO, key: value}, env).modules())
+
+
+def test_bad_critic_activation_is_named():
+    env = make_env(EnvConfig(), None, num_envs=2, seed=0)
+    with pytest.raises(ValueError, match="algo.critic_activation='gelu'"):
+        make_critic({**ALGO, "critic_activation": "gelu"}, env)
+
+
+def test_discounted_returns_by_hand():
+    r = torch.tensor([[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]])
+    alive = torch.tensor([[True, True], [True, True], [True, False]])  # world 1 ends after step 1
+    g = discounted_returns(r, alive, 0.5)
+    expect = torch.tensor([[1 + 0.5 * 3 + 0.25 * 5, 2 + 0.5 * 4], [3 + 0.5 * 5, 4.0], [5.0, 0.0]])
+    assert torch.allclose(g, expect)
+
+
+def test_compass_r_sees_a_heading_dependence_and_no_other():
+    heading = torch.linspace(-math.pi, math.pi, 200)
+    assert compass_r(0.3 * torch.sin(heading) - 0.1, heading) == pytest.approx(1.0, abs=1e-9)
+    noise = torch.randn(4000, generator=torch.Generator().manual_seed(0))
+    assert compass_r(noise, torch.rand(4000, generator=torch.Generator().manual_seed(1)) * 6.28) < 0.06
+
+
+def test_prior_action_reads_the_policy_state_like_the_prior_policy():
+    env = make_env(EnvConfig(), None, num_envs=32, seed=4)
+    td = env.reset()
+    for _ in range(8):
+        td = env.step(PriorPolicy()(td))["next"]
+    assert torch.allclose(prior_action(td["policy_observation"], 12, 10.0, 1.0), PriorPolicy()(td)["action"])
+
+
+@pytest.mark.slow
+def test_held_out_diagnostics_of_the_untrained_kbddpg_actor():
+    from uav_torchrl.algos import TrainedAgent
+
+    cfg = EnvConfig(max_steps=60)
+    env = make_env(cfg, None, num_envs=1, seed=0)
+    actor, critic = make_actor(ALGO, env), make_critic(ALGO, env)
+    d = held_out_diagnostics(actor, critic, TrainedAgent(actor, None), cfg, episodes=4, seed=5)
+    assert d["policy_shift"] == pytest.approx(0.0, abs=1e-6)  # the untrained actor is the prior
+    assert -1.0 <= d["critic_corr"] <= 1.0 and math.isfinite(d["critic_bias"])
+    assert d["bound_blocked_share"] == pytest.approx(d["prior_saturated_share"])  # clamp blocks every saturated state

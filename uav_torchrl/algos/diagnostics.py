@@ -1,0 +1,159 @@
+"""Why does (or doesn't) a DDPG update help? Held-out diagnostics of an actor-critic pair (issue 12).
+
+:func:`held_out_diagnostics` runs the deterministic actor on held-out worlds and reports, on the
+states it visits: the critic's accuracy against the discounted Monte-Carlo return of those episodes
+(correlation and bias; bias > 0 is over-estimation), how far the actor has moved from the prior
+policy pi0 = clip(phi_g - k_p phi_o) (mean |pi - pi0|, overall and in free flight), and the share of
+states where the action bound zeroes the actor's gradient. The per-update counterparts (actor
+gradient norm, blocked share, mean Q) are logged by ``uav_torchrl.train.update``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from tensordict import TensorDict
+from tensordict.nn import TensorDictModule
+
+from uav_torchrl.algos.checkpoint import TrainedAgent
+from uav_torchrl.algos.factory import OBS, ActionBound, blocked_mask
+from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
+from uav_torchrl.transforms import PolicyObservation
+
+#: the Monte-Carlo return of a step is compared with Q only when it is exact (the episode terminated)
+#: or at least TAIL_STEPS steps of the episode follow it, so the truncated tail weighs at most
+#: gamma ** TAIL_STEPS (0.99 ** 250 = 0.08) of an infinite-horizon return (T // 2 for shorter episodes)
+TAIL_STEPS = 250
+DIAGNOSTIC_FIELDS = (
+    "critic_corr",
+    "critic_bias",
+    "critic_rel_bias",
+    "policy_shift",
+    "policy_shift_free",
+    "correction_mean_free",
+    "correction_compass_r",
+    "prior_saturated_share",
+    "bound_blocked_share",
+)
+
+
+def discounted_returns(rewards: torch.Tensor, alive: torch.Tensor, gamma: float) -> torch.Tensor:
+    """G_t = sum_k gamma^k r_{t+k} over each world's own steps ([T, n] tensors, ``alive`` masks the
+    steps that belong to the episode); the sum stops where the episode ends (Sec 2.3, Eq. 13)."""
+    g = torch.zeros_like(rewards)
+    acc = torch.zeros_like(rewards[0])
+    for t in range(rewards.shape[0] - 1, -1, -1):
+        acc = torch.where(alive[t], rewards[t] + gamma * acc, torch.zeros_like(acc))
+        g[t] = acc
+    return g
+
+
+def prior_action(obs: torch.Tensor, num_windows: int, k_p: float, omega_max: float) -> torch.Tensor:
+    """pi0(s) = clip(phi_g - k_p phi_o) read from the policy state (the prior compiled into KbDDPG)."""
+    names = PolicyObservation(num_windows).feature_names
+    phi_g, phi_o = obs[..., names.index("phi_g")], obs[..., names.index("phi_o")]
+    return (phi_g - k_p * phi_o).clamp(-omega_max, omega_max)[..., None]
+
+
+@torch.no_grad()
+def _rollout(agent: TrainedAgent, env_config: EnvConfig, episodes: int, seed: int) -> dict[str, torch.Tensor]:
+    """One episode per world of the deterministic actor: states, actions, rewards, masks ([T, n, ...])."""
+    env = agent.wrap(UAVSearchTrackEnv(env_config, num_envs=episodes, seed=seed))
+    policy = agent.policy(env_config)
+    td = env.reset()
+    alive = torch.ones(episodes, dtype=torch.bool)
+    keys = ("obs", "action", "reward", "alive", "terminated", "free", "heading")
+    rec: dict[str, list[torch.Tensor]] = {k: [] for k in keys}
+    for _ in range(env_config.max_steps):
+        td = policy(td)
+        nxt = env.step(td)["next"]
+        rec["obs"].append(td[OBS].clone())
+        rec["action"].append(td["action"].clone())
+        rec["reward"].append(nxt["reward"][:, 0])
+        rec["alive"].append(alive.clone())
+        rec["terminated"].append(nxt["terminated"][:, 0] & alive)
+        names = PolicyObservation((td[OBS].shape[-1] - 6) // 2).feature_names  # flags as the actor sees them
+        flags = td[OBS][:, [names.index("obstacle_visible"), names.index("target_visible")]]
+        rec["free"].append((flags == 0).all(dim=1))
+        rec["heading"].append(td["uav_heading"][:, 0].clone())
+        alive = alive & ~nxt["done"][:, 0]
+        td = nxt
+        if not alive.any():
+            break
+    return {k: torch.stack(v) for k, v in rec.items()}
+
+
+def held_out_diagnostics(
+    actor: TensorDictModule,
+    critic: TensorDictModule,
+    agent: TrainedAgent,
+    env_config: EnvConfig,
+    episodes: int = 8,
+    seed: int = 90_000,
+    gamma: float = 0.99,
+    k_p: float = 10.0,
+    num_windows: int = 12,
+    reward_scale: float = 1.0,
+) -> dict[str, float]:
+    """The diagnostics of ``DIAGNOSTIC_FIELDS`` on ``episodes`` held-out worlds seeded ``seed``.
+
+    ``actor`` and ``critic`` are the training modules (they hold the current weights). Q is compared
+    with the return of the rewards times ``reward_scale`` (what the critic was trained on); the bias
+    is reported back in reward units.
+    """
+    rec = _rollout(agent, env_config, episodes, seed)
+    steps = rec["alive"].shape[0]
+    g = discounted_returns(rec["reward"] * reward_scale, rec["alive"], gamma)
+    ended = rec["terminated"].any(0)  # worlds whose episode terminated: their returns are exact
+    left = torch.arange(steps, 0, -1)[:, None].expand_as(rec["alive"])  # steps left in the rollout
+    tail = min(TAIL_STEPS, env_config.max_steps // 2)  # short test episodes: half the episode
+    valid = rec["alive"] & (ended[None, :] | (left >= tail))
+    out = dict.fromkeys(DIAGNOSTIC_FIELDS, math.nan)
+    if int(valid.sum()) >= 2:
+        with torch.no_grad():
+            q = _q(critic, rec["obs"][valid], rec["action"][valid])
+        ret = g[valid]
+        out["critic_corr"] = float(torch.corrcoef(torch.stack((q, ret)))[0, 1])
+        out["critic_bias"] = float((q - ret).mean()) / reward_scale
+        out["critic_rel_bias"] = float((q - ret).mean() / ret.std().clamp(min=1e-9))
+    alive = rec["alive"]
+    obs, act = rec["obs"][alive], rec["action"][alive]
+    omega_max = float(env_config.omega_max)
+    correction = (act[..., :1] - prior_action(obs, num_windows, k_p, omega_max)).squeeze(-1)
+    out["policy_shift"] = float(correction.abs().mean())
+    free = rec["free"][alive]
+    if free.any():
+        out["policy_shift_free"] = float(correction[free].abs().mean())
+        out["correction_mean_free"] = float(correction[free].mean())
+        out["correction_compass_r"] = compass_r(correction[free], rec["heading"][alive][free])
+    names = PolicyObservation(num_windows).feature_names
+    raw0 = obs[:, names.index("phi_g")] - k_p * obs[:, names.index("phi_o")]
+    out["prior_saturated_share"] = float((raw0.abs() > omega_max).float().mean())
+    bound = next((m for m in actor.modules() if isinstance(m, ActionBound)), None)
+    if bound is not None:  # where the actor's gradient dQ/da * da/draw is zeroed by the bound
+        with torch.no_grad():
+            raw = bound.raw(obs)
+        a = torch.maximum(torch.minimum(raw, bound.high), bound.low).requires_grad_(True)
+        (dq,) = torch.autograd.grad(_q(critic, obs, a).sum(), a)
+        blocked = blocked_mask(raw, bound.low, bound.high, -dq, bound.mode == "inward")
+        out["bound_blocked_share"] = float(blocked.float().mean())
+    return out
+
+
+def compass_r(values: torch.Tensor, heading: torch.Tensor) -> float:
+    """Multiple correlation R of ``values`` with (cos, sin) of the world-frame heading (least squares
+    with an intercept): 0 when the values do not depend on the compass direction, 1 when they are a
+    sinusoid of it. NaN for fewer than 4 points or constant values."""
+    if values.numel() < 4 or float(values.std()) == 0.0:
+        return math.nan
+    x = torch.stack((torch.ones_like(heading), torch.cos(heading), torch.sin(heading)), dim=1).double()
+    y = values.double()[:, None]
+    fit = x @ torch.linalg.lstsq(x, y).solution
+    ss_res, ss_tot = float(((y - fit) ** 2).sum()), float(((y - y.mean()) ** 2).sum())
+    return math.sqrt(max(0.0, 1.0 - ss_res / ss_tot))
+
+
+def _q(critic: TensorDictModule, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+    td = TensorDict({OBS: obs, "action": action}, batch_size=[obs.shape[0]])
+    return critic(td)["state_action_value"].squeeze(-1)

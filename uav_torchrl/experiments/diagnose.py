@@ -1,0 +1,92 @@
+"""Why training does or does not help: ``python -m uav_torchrl.experiments.diagnose checkpoint=PATH``.
+
+Rebuilds the checkpoint's actor and critic, flies the deterministic actor on held-out worlds and
+prints :func:`uav_torchrl.algos.diagnostics.held_out_diagnostics` (critic accuracy against Monte-Carlo
+returns, over-estimation, |pi - pi0|, the bound's blocked share), plus the per-update diagnostics of
+the training log (first and last 10 episodes). Writes ``diagnostics.json`` to the run folder.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig
+
+from uav_torchrl.experiments.common import CONF
+from uav_torchrl.files import atomic_write, strict_json
+
+
+def diagnose(checkpoint: str, env: Any, episodes: int = 16, seed: int = 90_000, k_p: float = 10.0) -> dict[str, Any]:
+    """Held-out and training-log diagnostics of the agent in ``checkpoint`` (see the module docstring)."""
+    from uav_torchrl.algos import agent_from_checkpoint, load_checkpoint, make_actor, make_critic, make_env, make_loss
+    from uav_torchrl.algos.diagnostics import held_out_diagnostics
+    from uav_torchrl.envs import EnvConfig
+    from uav_torchrl.train import UPDATE_DIAGNOSTICS
+
+    env_config = EnvConfig.from_any(env)
+    state = load_checkpoint(checkpoint, None, key="checkpoint")
+    agent = agent_from_checkpoint(checkpoint, env_config)
+    cfg = state["config"]
+    shell = make_env(env_config, cfg["state"], num_envs=1, seed=0)
+    actor, critic = make_actor(cfg["algo"], shell), make_critic(cfg["algo"], shell)
+    loss, _ = make_loss(actor, critic, float(cfg["algo"]["gamma"]), float(cfg["algo"]["tau"]))
+    try:
+        loss.load_state_dict(state["loss"])
+    except (RuntimeError, KeyError) as err:
+        raise ValueError(f"checkpoint={checkpoint!r}: the critic does not fit this env ({err})") from err
+    agent.actor = actor  # the same weights, now beside the critic they were trained with
+    windows = int((cfg["state"] or {}).get("num_windows", 12))
+    held_out = held_out_diagnostics(
+        actor,
+        critic,
+        agent,
+        env_config,
+        episodes,
+        seed,
+        float(cfg["algo"]["gamma"]),
+        k_p,
+        windows,
+        float(cfg["algo"].get("reward_scale", 1.0)),
+    )
+    rows = list(state["rows"])
+
+    def mean(rs: list[dict[str, float]], k: str) -> float:
+        vals = [float(r[k]) for r in rs if k in r and not math.isnan(float(r[k]))]
+        return sum(vals) / len(vals) if vals else math.nan
+
+    log = {
+        k: {"first10": mean(rows[:10], k), "last10": mean(rows[-10:], k)}
+        for k in (*UPDATE_DIAGNOSTICS, "tracking_steps", "collision", "coverage")
+    }
+    return {"checkpoint": checkpoint, "episodes_trained": len(rows), "held_out": held_out, "training_log": log}
+
+
+def _main(cfg: DictConfig, out: Path) -> dict[str, Any]:
+    result = diagnose(str(cfg.checkpoint), cfg.env, int(cfg.episodes), int(cfg.seed), float(cfg.k_p))
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write(out / "diagnostics.json", json.dumps(strict_json(result), indent=2, allow_nan=False))
+    print(f"{result['checkpoint']} ({result['episodes_trained']} training episodes)")
+    for k, v in result["held_out"].items():
+        print(f"  {k:24s} {v:10.4f}")
+    for k, v in result["training_log"].items():
+        print(f"  {k:24s} first 10 {v['first10']:10.4f}   last 10 {v['last10']:10.4f}")
+    print(f"wrote {out}/diagnostics.json")
+    return result
+
+
+def main() -> None:
+    import hydra
+    from hydra.core.hydra_config import HydraConfig
+
+    @hydra.main(version_base=None, config_path=str(CONF), config_name="experiments/diagnose")
+    def entry(cfg: DictConfig) -> None:
+        _main(cfg, Path(HydraConfig.get().runtime.output_dir))
+
+    entry()
+
+
+if __name__ == "__main__":
+    main()
