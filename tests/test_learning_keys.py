@@ -190,3 +190,25 @@ def test_held_out_diagnostics_of_the_untrained_kbddpg_actor():
     assert d["policy_shift"] == pytest.approx(0.0, abs=1e-6)  # the untrained actor is the prior
     assert -1.0 <= d["critic_corr"] <= 1.0 and math.isfinite(d["critic_bias"])
     assert d["bound_blocked_share"] == pytest.approx(d["prior_saturated_share"])  # clamp blocks every saturated state
+
+
+def test_td3_loss_key_builds_two_critics_and_sync_critic_copies_the_first():
+    from torchrl.objectives import TD3Loss
+
+    from uav_torchrl.algos.factory import critic_params, sync_critic
+
+    env = make_env(EnvConfig(max_steps=20), None, num_envs=4, seed=0)
+    actor, critic = make_actor(ALGO, env), make_critic(ALGO, env)
+    loss, updater = make_loss(actor, critic, 0.99, 0.005, "td3")
+    assert isinstance(loss, TD3Loss) and critic_params(loss).batch_size == torch.Size([2])
+    batch = env.rollout(20, PriorPolicy(), break_when_any_done=False).reshape(-1)
+    opt_a = torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), lr=1e-2)
+    opt_c = torch.optim.Adam(critic_params(loss).flatten_keys().values(), lr=1e-2)
+    out = update(loss, updater, opt_a, opt_c, batch.clone(), None, 0.0)
+    assert math.isfinite(out["loss_value"]) and math.isfinite(out["q_pred"])
+    first = critic_params(loss)[0].flatten_keys()
+    assert not all(torch.equal(p, first[k]) for k, p in TensorDict.from_module(critic).flatten_keys().items())
+    sync_critic(loss, critic)
+    assert all(torch.equal(p, first[k]) for k, p in TensorDict.from_module(critic).flatten_keys().items())
+    with pytest.raises(ValueError, match="algo.loss='sac'"):
+        make_loss(actor, critic, 0.99, 0.005, "sac")

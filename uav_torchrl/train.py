@@ -38,7 +38,7 @@ from uav_torchrl.algos import (
 )
 from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT
 from uav_torchrl.algos.diagnostics import DIAGNOSTIC_FIELDS, held_out_diagnostics
-from uav_torchrl.algos.factory import OBS, bound_stats
+from uav_torchrl.algos.factory import OBS, bound_stats, critic_params, sync_critic
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.experiments.stats import mean_ci
@@ -100,6 +100,7 @@ def validate(cfg: DictConfig) -> None:
     for key in ("lr_actor", "lr_critic", "tau", "gamma"):
         positive_number(f"algo.{key}", cfg.algo[key])
     positive_number("algo.reward_scale", cfg.algo.get("reward_scale", 1.0))
+    integer_at_least("algo.policy_delay", cfg.algo.get("policy_delay", 1))
 
 
 def collect_demonstrations(env, episodes: int, max_frames: int) -> TensorDictBase:
@@ -134,6 +135,7 @@ def update(
     if reward_scale != 1.0:
         batch.set(("next", "reward"), batch.get(("next", "reward")) * reward_scale)
     out = loss(batch)
+    value_loss = out["loss_value"] if "loss_value" in out.keys() else out["loss_qvalue"]  # DDPGLoss | TD3Loss
     actor_loss = out["loss_actor"]
     if demo is not None:
         pred = loss.actor_network(demo.select(OBS).clone())["action"]
@@ -142,7 +144,7 @@ def update(
     # same storage), so an in-place critic step first would invalidate its graph
     opt_critic.zero_grad()
     opt_actor.zero_grad()
-    (out["loss_value"] + actor_loss).backward()  # the actor's gradient is measured even when not stepped
+    (value_loss + actor_loss).backward()  # the actor's gradient is measured even when not stepped
     grads = [p.grad for g in opt_actor.param_groups for p in g["params"] if p.grad is not None]
     grad_norm = float(torch.linalg.vector_norm(torch.stack([g.norm() for g in grads]))) if grads else 0.0
     opt_critic.step()
@@ -151,7 +153,7 @@ def update(
     updater.step()
     stats = bound_stats(loss.actor_network)
     return {
-        "loss_value": float(out["loss_value"].detach()),
+        "loss_value": float(value_loss.detach()),
         "loss_actor": float(actor_loss.detach()),
         "q_pred": float(out["pred_value"].detach().mean()),
         "q_target": float(out["target_value"].detach().mean()),
@@ -244,11 +246,20 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     env = make_env(env_config, config["state"], n, int(cfg.seed), fill)
     actor, critic = make_actor(algo, env), make_critic(algo, env)
     start_actor = copy.deepcopy(actor)  # the policy training starts from (KbDDPG: the prior), for the end
-    loss, updater = make_loss(actor, critic, float(algo.gamma), float(algo.tau))
+    loss, updater = make_loss(
+        actor,
+        critic,
+        float(algo.gamma),
+        float(algo.tau),
+        str(algo.get("loss", "ddpg")),
+        float(algo.get("policy_noise", 0.2)),
+        float(algo.get("noise_clip", 0.5)),
+    )
+    policy_delay = int(algo.get("policy_delay", 1))
     explore = make_exploration(actor, env, algo)
     betas = tuple(float(b) for b in algo.betas)
     opt_actor = torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), lr=algo.lr_actor, betas=betas)
-    opt_critic = torch.optim.Adam(loss.value_network_params.flatten_keys().values(), lr=algo.lr_critic, betas=betas)
+    opt_critic = torch.optim.Adam(critic_params(loss).flatten_keys().values(), lr=algo.lr_critic, betas=betas)
     buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(int(cfg.buffer_size)), batch_size=int(cfg.batch_size))
     demos, n_demo = None, 0
     if algo.name == "ddpgfd":
@@ -357,6 +368,7 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
             row[k], row[f"{k}_ci_low"], row[f"{k}_ci_high"] = (summary[k][s] for s in ("mean", "ci_low", "ci_high"))
             if logger is not None:
                 logger.log_scalar(f"eval/{k}", row[k], step=len(rows))
+        sync_critic(loss, critic)
         diag = held_out_diagnostics(
             actor,
             critic,
@@ -400,7 +412,7 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
                     buffer.sample(),
                     demo,
                     bc,
-                    train_actor=frames >= actor_from,
+                    train_actor=frames >= actor_from and updates % policy_delay == 0,
                     reward_scale=reward_scale,
                 )
                 losses = {k: result[k] for k in ("loss_value", "loss_actor")}
@@ -443,6 +455,7 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     bar.close()
     collector.shutdown()
     checkpoint()
+    sync_critic(loss, critic)
     for name, module in (("actor.pt", actor), ("critic.pt", critic)):
         atomic_torch_save(module.state_dict(), out / name)
     wall = time.perf_counter() - start

@@ -17,3 +17,7 @@ bc_weight: 1.0              # weight of the behaviour-cloning loss ||pi(s) - a_d
 reward_scale: 1.0            # rewards the critic learns from are multiplied by this (1 = the paper's Table 1 rewards)
 critic_activation: tanh      # critic hidden activation: tanh (torchrl MLP's default, the paper-literal set-up) | relu
 critic_layer_norm: false     # LayerNorm after each critic hidden layer
+loss: ddpg                   # ddpg (the paper: TorchRL DDPGLoss) | td3 (TorchRL TD3Loss: two critics, smoothed target; beyond the paper)
+policy_delay: 1              # actor step every this many critic steps (TD3 uses 2)
+policy_noise: 0.2            # td3 only: target policy smoothing noise (rad/step) ...
+noise_clip: 0.5              # ... clipped at this

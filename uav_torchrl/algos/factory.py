@@ -202,11 +202,63 @@ def bound_stats(actor: nn.Module) -> dict[str, float] | None:
     return None
 
 
-def make_loss(actor: TensorDictModule, critic: ValueOperator, gamma: float, tau: float) -> tuple[DDPGLoss, SoftUpdate]:
-    """TorchRL's DDPGLoss with target networks and a soft update (tau, Table 1)."""
-    loss = DDPGLoss(actor, critic, delay_actor=True, delay_value=True, loss_function="l2")
+LOSSES = ("ddpg", "td3")  # algo.loss: the actor-critic objective around the same actor and critic
+
+
+def make_loss(
+    actor: TensorDictModule,
+    critic: ValueOperator,
+    gamma: float,
+    tau: float,
+    kind: str = "ddpg",
+    policy_noise: float = 0.2,
+    noise_clip: float = 0.5,
+):  # -> tuple[DDPGLoss | TD3Loss, SoftUpdate]
+    """TorchRL's DDPGLoss (Eq. 14-19) with target networks and a soft update (tau, Table 1), or with
+    ``kind="td3"`` TorchRL's TD3Loss (beyond the paper: two critics, the smaller target, target
+    policy smoothing with ``policy_noise`` clipped at ``noise_clip``) around the same actor."""
+    if kind not in LOSSES:
+        raise ValueError(f"algo.loss={kind!r}: expected one of {LOSSES}")
+    if kind == "td3":
+        from torchrl.objectives import TD3Loss
+
+        bound = next(m for m in actor.modules() if isinstance(m, ActionBound | _TanhScale))
+        low, high = (
+            (bound.low, bound.high)
+            if isinstance(bound, ActionBound)
+            else (
+                bound.centre - bound.radius,
+                bound.centre + bound.radius,
+            )
+        )
+        loss = TD3Loss(
+            actor,
+            critic,
+            bounds=(float(low.min()), float(high.max())),
+            num_qvalue_nets=2,
+            policy_noise=policy_noise,
+            noise_clip=noise_clip,
+            loss_function="l2",
+        )
+    else:
+        loss = DDPGLoss(actor, critic, delay_actor=True, delay_value=True, loss_function="l2")
     loss.make_value_estimator(gamma=gamma)
     return loss, SoftUpdate(loss, tau=tau)
+
+
+def critic_params(loss):  # -> TensorDictParams
+    """The trainable critic parameters of a DDPGLoss or TD3Loss (both critics for TD3)."""
+    return loss.qvalue_network_params if hasattr(loss, "qvalue_network_params") else loss.value_network_params
+
+
+def sync_critic(loss, critic: nn.Module) -> None:
+    """Make the ``critic`` module hold the loss's (first) critic weights: DDPGLoss shares them already;
+    TD3Loss keeps its two critics stacked apart from the module."""
+    if hasattr(loss, "qvalue_network_params"):
+        from tensordict import TensorDict
+
+        with torch.no_grad():
+            TensorDict.from_module(critic).data.update_(loss.qvalue_network_params[0].data)
 
 
 def make_exploration(actor: TensorDictModule, env: TransformedEnv, algo: Mapping[str, Any]) -> TensorDictSequential:
