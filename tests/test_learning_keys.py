@@ -212,3 +212,28 @@ def test_td3_loss_key_builds_two_critics_and_sync_critic_copies_the_first():
     assert all(torch.equal(p, first[k]) for k, p in TensorDict.from_module(critic).flatten_keys().items())
     with pytest.raises(ValueError, match="algo.loss='sac'"):
         make_loss(actor, critic, 0.99, 0.005, "sac")
+
+
+def test_prior_weight_pulls_the_actor_back_to_its_start():
+    import copy
+
+    env = make_env(EnvConfig(max_steps=20), None, num_envs=8, seed=0)
+    actor, critic = make_actor(ALGO, env), make_critic(ALGO, env)
+    start = copy.deepcopy(actor)
+    loss, updater = make_loss(actor, critic, 0.99, 0.005)
+    batch = env.rollout(20, PriorPolicy(), break_when_any_done=False).reshape(-1)
+    with torch.no_grad():  # move the actor away from the prior: the new nodes' output edges
+        for p in actor.parameters():
+            p.add_(0.3 * torch.randn_like(p))
+
+    def gap() -> float:
+        with torch.no_grad():
+            obs = batch.select("policy_observation")
+            return float(((actor(obs.clone())["action"] - start(obs.clone())["action"]) ** 2).mean())
+
+    before = gap()
+    opt_a = torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), lr=1e-2)
+    opt_c = torch.optim.Adam(loss.value_network_params.flatten_keys().values(), lr=1e-3)
+    for _ in range(30):
+        update(loss, updater, opt_a, opt_c, batch.clone(), None, 0.0, anchor=start, anchor_weight=100.0)
+    assert before > 0.01 and gap() < 0.5 * before

@@ -101,6 +101,9 @@ def validate(cfg: DictConfig) -> None:
         positive_number(f"algo.{key}", cfg.algo[key])
     positive_number("algo.reward_scale", cfg.algo.get("reward_scale", 1.0))
     integer_at_least("algo.policy_delay", cfg.algo.get("policy_delay", 1))
+    prior_weight = cfg.algo.get("prior_weight", 0.0)
+    if isinstance(prior_weight, bool) or not isinstance(prior_weight, int | float) or not 0 <= prior_weight < 1e6:
+        raise ValueError(f"algo.prior_weight={prior_weight!r}: must be a number >= 0")
 
 
 def collect_demonstrations(env, episodes: int, max_frames: int) -> TensorDictBase:
@@ -120,12 +123,17 @@ def update(
     bc_weight: float,
     train_actor: bool = True,
     reward_scale: float = 1.0,
+    anchor: torch.nn.Module | None = None,
+    anchor_weight: float = 0.0,
 ) -> dict[str, float]:
     """One DDPG update (critic and actor, then the soft target update); DDPGfD adds a behaviour-cloning
     term on the demonstration part of the batch. The actor loss sees the critic detached (DDPGLoss) and
     the critic loss uses the target actor, so the summed backward gives each its own gradient.
     ``train_actor=False`` updates the critic only (the actor-delay warm-up). ``reward_scale`` multiplies
-    the rewards the critic learns from (the logged episode rewards are not scaled).
+    the rewards the critic learns from (the logged episode rewards are not scaled). With ``anchor_weight``
+    > 0 the actor loss becomes -Q / mean|Q| + anchor_weight * mean (pi(s) - anchor(s))^2 (TD3+BC's
+    normalisation): the actor stays near ``anchor`` (KbDDPG's starting actor, i.e. the prior) where the
+    critic's gradient is weak.
 
     Returns the losses and the diagnostics of this batch: mean predicted and target Q, the actor's
     gradient norm and the share of the batch whose actor gradient the action bound zeroed."""
@@ -140,6 +148,13 @@ def update(
     if demo is not None:
         pred = loss.actor_network(demo.select(OBS).clone())["action"]
         actor_loss = actor_loss + bc_weight * ((pred - demo["action"]) ** 2).mean()
+    if anchor is not None and anchor_weight > 0:
+        obs = batch.select(OBS)
+        with torch.no_grad():
+            target = anchor(obs.clone())["action"]
+        pred = loss.actor_network(obs.clone())["action"]
+        q_scale = out["pred_value"].detach().abs().mean().clamp(min=1e-6)
+        actor_loss = actor_loss / q_scale + anchor_weight * ((pred - target) ** 2).mean()
     # both backward passes before either step: the actor loss reads the critic's weights (detached,
     # same storage), so an in-place critic step first would invalidate its graph
     opt_critic.zero_grad()
@@ -324,6 +339,7 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     clock = {"collect_s": 0.0, "update_s": 0.0, "eval_s": 0.0}
     actor_from = int(cfg.warmup_frames) + int(algo.get("actor_delay_frames", 0))
     reward_scale = float(algo.get("reward_scale", 1.0))
+    anchor_weight = float(algo.get("prior_weight", 0.0))
     diag_sum, diag_n, update_carry = dict.fromkeys(UPDATE_DIAGNOSTICS, 0.0), 0, 0.0
 
     def checkpoint() -> None:
@@ -414,6 +430,8 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
                     bc,
                     train_actor=frames >= actor_from and updates % policy_delay == 0,
                     reward_scale=reward_scale,
+                    anchor=start_actor,
+                    anchor_weight=anchor_weight,
                 )
                 losses = {k: result[k] for k in ("loss_value", "loss_actor")}
                 for k in UPDATE_DIAGNOSTICS:

@@ -18,3 +18,4 @@ loss: ddpg                   # ddpg (the paper: TorchRL DDPGLoss) | td3 (TorchRL
 policy_delay: 1              # actor step every this many critic steps (TD3 uses 2)
 policy_noise: 0.2            # td3 only: target policy smoothing noise (rad/step) ...
 noise_clip: 0.5              # ... clipped at this
+prior_weight: 0.0            # > 0: actor loss -Q/mean|Q| + w * mean (pi - pi_start)^2, pi_start = the starting actor (KbDDPG: the prior)
