@@ -237,3 +237,34 @@ def test_prior_weight_pulls_the_actor_back_to_its_start():
     for _ in range(30):
         update(loss, updater, opt_a, opt_c, batch.clone(), None, 0.0, anchor=start, anchor_weight=100.0)
     assert before > 0.01 and gap() < 0.5 * before
+
+
+def test_learning_study_table_by_hand(tmp_path):
+    import json
+
+    from uav_torchrl.experiments.learning_study import study
+
+    def job(folder, seed, start, trained):
+        (folder / ".hydra").mkdir(parents=True)
+        (folder / ".hydra" / "config.yaml").write_text(f"seed: {seed}\nepisodes: 40\n")
+        (folder / ".hydra" / "overrides.yaml").write_text(f"- seed={seed}\n- episodes=40\n- state.frame=body\n")
+        res = {}
+        for k in ("tracking_steps", "search_success", "coverage", "collision", "reward"):
+            res[k] = {
+                p: {"mean": v, "ci_low": v, "ci_high": v, "n": 32}
+                for p, v in (("start", start), ("trained", trained), ("difference", trained - start))
+            }
+        res["verdict"] = {"text": "", "helped": trained > start}
+        (folder / "before_after.json").write_text(json.dumps(res))
+
+    job(tmp_path / "body" / "0", 0, 100.0, 130.0)
+    job(tmp_path / "body" / "1", 1, 110.0, 120.0)
+    (tmp_path / "empty").mkdir()
+    rows = study(tmp_path)
+    assert len(rows) == 1 and rows[0]["seeds"] == [0, 1] and rows[0]["helped"] == 2
+    diff = rows[0]["tracking_steps"]["difference"]
+    assert diff["mean"] == pytest.approx(20.0)
+    assert diff["ci_high"] - diff["mean"] == pytest.approx(12.706 * math.sqrt(200.0) / math.sqrt(2), rel=1e-4)
+    assert "| body |" in (tmp_path / "study.md").read_text()
+    with pytest.raises(ValueError, match="study_dir="):
+        study(tmp_path / "empty")

@@ -82,7 +82,12 @@ def study(study_dir: Path) -> list[dict[str, Any]]:
     rows = [r for r in (read_candidate(p) for p in sorted(study_dir.iterdir()) if p.is_dir()) if r is not None]
     if not rows:
         raise ValueError(f"study_dir={str(study_dir)!r}: no finished candidate (no */*/before_after.json)")
-    atomic_write(study_dir / "study.md", table(rows) + "\n")
+    shared = set.intersection(*(set(r["overrides"]) for r in rows)) if len(rows) > 1 else set()
+    for r in rows:  # the study's common settings are stated once, above the table
+        r["overrides"] = [o for o in r["overrides"] if o not in shared] or ["(none)"]
+        r["shared_overrides"] = sorted(shared)
+    head = f"Shared overrides: `{' '.join(rows[0]['shared_overrides'])}`\n\n" if rows[0]["shared_overrides"] else ""
+    atomic_write(study_dir / "study.md", head + table(rows) + "\n")
     atomic_write(study_dir / "study.json", json.dumps(strict_json(rows), indent=2, allow_nan=False))
     return rows
 
@@ -94,7 +99,9 @@ def main(argv: list[str] | None = None) -> None:
     unknown = set(args) - {"study_dir"}
     if unknown or "study_dir" not in args:
         raise SystemExit(f"usage: python -m uav_torchrl.experiments.learning_study study_dir=DIR (got {sorted(args)})")
-    print(table(study(Path(args["study_dir"]))))
+    rows = study(Path(args["study_dir"]))
+    print("shared overrides: " + " ".join(rows[0]["shared_overrides"]))
+    print(table(rows))
 
 
 if __name__ == "__main__":
