@@ -5,7 +5,7 @@ defaults:
   - algo: kbddpg
   - predict: default
   - _self_
-episodes: 10            # training episodes (the paper: 100); the default is a short run
+episodes: 20            # training episodes (the paper: 100); the default is a short run (the actor moves from episode 12)
 num_envs: 1             # worlds stepped together (the paper trains one at a time)
 seed: 0
 frames_per_batch: 50    # env steps collected between update rounds

@@ -222,9 +222,10 @@ def test_prior_weight_pulls_the_actor_back_to_its_start():
     start = copy.deepcopy(actor)
     loss, updater = make_loss(actor, critic, 0.99, 0.005)
     batch = env.rollout(20, PriorPolicy(), break_when_any_done=False).reshape(-1)
-    with torch.no_grad():  # move the actor away from the prior: the new nodes' output edges
+    torch.manual_seed(0)
+    with torch.no_grad():  # move the actor away from the prior
         for p in actor.parameters():
-            p.add_(0.3 * torch.randn_like(p))
+            p.add_(0.5 * torch.randn_like(p))
 
     def gap() -> float:
         with torch.no_grad():

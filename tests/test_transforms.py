@@ -143,3 +143,5 @@ def test_state_yaml_matches_defaults():
 
     path = Path(__file__).resolve().parent.parent / "conf" / "state" / "default.yaml"
     assert OmegaConf.to_container(OmegaConf.load(path)) == STATE_DEFAULTS
+    paper = OmegaConf.to_container(OmegaConf.load(path.with_name("paper.yaml")))
+    assert paper == {**STATE_DEFAULTS, "frame": "world"}

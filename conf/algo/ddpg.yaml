@@ -11,8 +11,8 @@ sigma_init: 0.3
 sigma_end: 0.05
 annealing_steps: 20000
 actor_delay_frames: 0        # critic-only updates for this many frames after warm-up
-reward_scale: 1.0            # rewards the critic learns from are multiplied by this (1 = the paper's Table 1 rewards)
-critic_activation: tanh      # critic hidden activation: tanh (torchrl MLP's default, the paper-literal set-up) | relu
+reward_scale: 0.05           # generic change of the issue 12 study, as for KbDDPG (paper 1.0)
+critic_activation: relu      # generic change of the issue 12 study, as for KbDDPG (before: tanh)
 critic_layer_norm: false     # LayerNorm after each critic hidden layer
 loss: ddpg                   # ddpg (the paper: TorchRL DDPGLoss) | td3 (TorchRL TD3Loss: two critics, smoothed target; beyond the paper)
 policy_delay: 1              # actor step every this many critic steps (TD3 uses 2)

@@ -14,8 +14,8 @@ actor_delay_frames: 0        # critic-only updates for this many frames after wa
 demo_episodes: 4            # demonstrator episodes stored before training
 demo_ratio: 0.25            # fraction of every batch drawn from the demonstrations
 bc_weight: 1.0              # weight of the behaviour-cloning loss ||pi(s) - a_demo||^2 on them
-reward_scale: 1.0            # rewards the critic learns from are multiplied by this (1 = the paper's Table 1 rewards)
-critic_activation: tanh      # critic hidden activation: tanh (torchrl MLP's default, the paper-literal set-up) | relu
+reward_scale: 0.05           # generic change of the issue 12 study, as for KbDDPG (paper 1.0)
+critic_activation: relu      # generic change of the issue 12 study, as for KbDDPG (before: tanh)
 critic_layer_norm: false     # LayerNorm after each critic hidden layer
 loss: ddpg                   # ddpg (the paper: TorchRL DDPGLoss) | td3 (TorchRL TD3Loss: two critics, smoothed target; beyond the paper)
 policy_delay: 1              # actor step every this many critic steps (TD3 uses 2)

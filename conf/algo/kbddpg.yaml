@@ -1,4 +1,5 @@
 # KbDDPG (Sec 3.5): KAN actor with the prior policy compiled in, extended by 2 trainable nodes.
+# Defaults chosen by the issue 12 study (docs/learning.md); the paper-literal set-up: algo=kbddpg_paper state=paper.
 name: kbddpg
 prior: "phi_g - 10*phi_o"   # Sec 4.1 prior over policy_observation entries (k_p = 10)
 extra_nodes: 2              # Sec 4.1: KAN nodes added after embedding the prior
@@ -14,12 +15,12 @@ sigma_end: 0.05
 annealing_steps: 20000
 actor_delay_frames: 5000     # critic-only updates for 10 episodes after warm-up: the actor stays the prior until the critic has learnt
 seed: ${seed}               # KAN / spline initialisation seed: the run seed
-reward_scale: 1.0            # rewards the critic learns from are multiplied by this (1 = the paper's Table 1 rewards)
-critic_activation: tanh      # critic hidden activation: tanh (torchrl MLP's default, the paper-literal set-up) | relu
+reward_scale: 0.05           # critic rewards x 0.05 (issue 12 study; paper 1.0: algo=kbddpg_paper)
+critic_activation: relu      # relu critic (issue 12 study; paper-literal: tanh, torchrl MLP default)
 critic_layer_norm: false     # LayerNorm after each critic hidden layer
 action_bound: clamp          # clamp: zero actor gradient outside [-omega_max, omega_max] | inward: passes it where it points back in
 loss: ddpg                   # ddpg (the paper: TorchRL DDPGLoss) | td3 (TorchRL TD3Loss: two critics, smoothed target; beyond the paper)
 policy_delay: 1              # actor step every this many critic steps (TD3 uses 2)
 policy_noise: 0.2            # td3 only: target policy smoothing noise (rad/step) ...
 noise_clip: 0.5              # ... clipped at this
-prior_weight: 0.0            # > 0: actor loss -Q/mean|Q| + w * mean (pi - pi_start)^2, pi_start = the starting actor (KbDDPG: the prior)
+prior_weight: 1.0            # issue 12 study: actor loss -Q/mean|Q| + 1.0 (pi - pi0)^2 keeps the actor near the prior (paper: 0)

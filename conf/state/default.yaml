@@ -6,4 +6,4 @@ d: 4               # Table 1: window growth every u windows
 u: 3               # Table 1: windows per size
 num_windows: 12    # windows I; h_s has 2 I values
 normalise: true    # ranges / R, window means / (v * history_length); bearings in radians
-frame: world       # centred history in world axes (Sec 3.1 as written) | body: rotated into the UAV's heading frame
+frame: body        # history in the UAV heading frame (issue 12 study); world: Sec 3.1 as written (state=paper)

@@ -90,6 +90,8 @@ def agent_from_checkpoint(path: str, env_config: EnvConfig) -> TrainedAgent:
 
     state = load_checkpoint(path, None, key="checkpoint")
     cfg = state["config"]
+    if "frame" not in (cfg["state"] or {}):  # written before state.frame existed: world-frame history
+        cfg["state"] = {**(cfg["state"] or {}), "frame": "world"}
     env = make_env(env_config, cfg["state"], num_envs=1, seed=0)  # for the specs only
     actor = make_actor(cfg["algo"], env)
     try:

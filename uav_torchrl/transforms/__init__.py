@@ -11,7 +11,9 @@ from uav_torchrl.envs import EnvConfig
 
 from .state import DynamicWindowAverage, PolicyObservation, TrajectoryCentering, window_sizes
 
-STATE_DEFAULTS: dict[str, Any] = {"w0": 1, "d": 4, "u": 3, "num_windows": 12, "normalise": True, "frame": "world"}
+#: conf/state/default.yaml (a test keeps them equal); conf/state/paper.yaml differs in ``frame="world"``, the
+#: frame of every checkpoint written before the key existed (agent_from_checkpoint fills it in)
+STATE_DEFAULTS: dict[str, Any] = {"w0": 1, "d": 4, "u": 3, "num_windows": 12, "normalise": True, "frame": "body"}
 
 
 def make_state_transforms(
