@@ -9,6 +9,7 @@ seeds. Writes ``study.md`` and ``study.json`` into ``DIR`` and prints the table.
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 from pathlib import Path
@@ -30,7 +31,13 @@ def read_candidate(folder: Path) -> dict[str, Any] | None:
         result = json.loads((job / "before_after.json").read_text())
         cfg = yaml.safe_load((job / ".hydra" / "config.yaml").read_text())
         overrides = yaml.safe_load((job / ".hydra" / "overrides.yaml").read_text())
-        jobs.append({"seed": cfg["seed"], "episodes": cfg["episodes"], "result": result, "overrides": overrides})
+        evals = {}
+        if (job / "eval.csv").exists():  # periodic evaluations during training (16 suite worlds each)
+            with open(job / "eval.csv") as f:
+                evals = {int(r["episode"]): float(r["tracking_steps"]) for r in csv.DictReader(f)}
+        jobs.append(
+            {"seed": cfg["seed"], "episodes": cfg["episodes"], "result": result, "overrides": overrides, "evals": evals}
+        )
     if not jobs:
         return None
     common = [o for o in jobs[0]["overrides"] if all(o in j["overrides"] for j in jobs) and not o.startswith("seed=")]
@@ -47,6 +54,8 @@ def read_candidate(folder: Path) -> dict[str, Any] | None:
             for part in ("start", "trained", "difference")
         }
     row["helped"] = sum(bool(j["result"]["verdict"]["helped"]) for j in jobs)
+    points = sorted(set.intersection(*(set(j["evals"]) for j in jobs)))
+    row["eval_tracking"] = {e: t_ci(torch.tensor([j["evals"][e] for j in jobs])) for e in points}
     return row
 
 
@@ -75,6 +84,16 @@ def table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def eval_table(rows: list[dict[str, Any]]) -> str:
+    """Markdown table of the periodic evaluations' tracking steps (mean over seeds, 95% t-interval)."""
+    points = sorted({e for r in rows for e in r["eval_tracking"]})
+    lines = ["| candidate | " + " | ".join(f"episode {e}" for e in points) + " |", "|---|" + "---|" * len(points)]
+    for r in rows:
+        cells = [_fmt(r["eval_tracking"][e]) if e in r["eval_tracking"] else "-" for e in points]
+        lines.append(f"| {r['candidate']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def study(study_dir: Path) -> list[dict[str, Any]]:
     """Read every candidate folder of ``study_dir``, write ``study.md`` / ``study.json``; the rows."""
     if not study_dir.is_dir():
@@ -87,7 +106,8 @@ def study(study_dir: Path) -> list[dict[str, Any]]:
         r["overrides"] = [o for o in r["overrides"] if o not in shared] or ["(none)"]
         r["shared_overrides"] = sorted(shared)
     head = f"Shared overrides: `{' '.join(rows[0]['shared_overrides'])}`\n\n" if rows[0]["shared_overrides"] else ""
-    atomic_write(study_dir / "study.md", head + table(rows) + "\n")
+    evals = "\n\nTracking steps at the periodic evaluations (16 suite worlds each):\n\n" + eval_table(rows)
+    atomic_write(study_dir / "study.md", head + table(rows) + evals + "\n")
     atomic_write(study_dir / "study.json", json.dumps(strict_json(rows), indent=2, allow_nan=False))
     return rows
 
