@@ -9,7 +9,7 @@ episodes: 20            # training episodes (the paper: 100); the default is a s
 num_envs: 1             # worlds stepped together (the paper trains one at a time)
 seed: 0
 frames_per_batch: 50    # env steps collected between update rounds
-updates_per_frame: 1    # gradient updates per collected env step (Algorithm 1: one per step)
+updates_per_frame: 1    # gradient updates per collected env step (Algorithm 1: one per step); fractions allowed (0.25: one per 4 steps)
 batch_size: 256
 buffer_size: 100000
 warmup_frames: 500      # frames collected before the first update

@@ -269,3 +269,26 @@ def test_learning_study_table_by_hand(tmp_path):
     assert "| body |" in (tmp_path / "study.md").read_text()
     with pytest.raises(ValueError, match="study_dir="):
         study(tmp_path / "empty")
+
+
+@pytest.mark.slow
+def test_fractional_updates_per_frame_and_the_before_after_comparison(tmp_path):
+    import json
+
+    from test_train import cfg_for
+
+    from uav_torchrl.train import train
+
+    over = {"env.max_steps": 40, "env.num_obstacles": 0, "warmup_frames": 20, "batch_size": 16, "frames_per_batch": 10}
+    over.update({"eval_every": 0, "progress": False, "logger": "none", "episodes": 2, "updates_per_frame": 0.5})
+    over.update({"final_eval_episodes": 3, "algo.actor_delay_frames": 0, "use_predictor": False})
+    train(cfg_for(**over), tmp_path)
+    timing = json.loads((tmp_path / "timing.json").read_text())
+    # updates start once the buffer holds 20 frames (after the 2nd batch of 10): 0.5 per frame from then on
+    assert timing["updates"] == (timing["frames"] - 10) // 2
+    result = json.loads((tmp_path / "before_after.json").read_text())
+    assert result["tracking_steps"]["start"]["n"] == 3 and result["verdict"]["text"].startswith("training ")
+    diff = result["tracking_steps"]["difference"]["mean"]
+    assert diff == pytest.approx(
+        result["tracking_steps"]["trained"]["mean"] - result["tracking_steps"]["start"]["mean"]
+    )

@@ -83,7 +83,8 @@ def validate(cfg: DictConfig) -> None:
     integer_at_least("batch_size", cfg.batch_size)
     integer_at_least("buffer_size", cfg.buffer_size)
     integer_at_least("warmup_frames", cfg.warmup_frames, minimum=0)
-    if not isinstance(cfg.updates_per_frame, int | float) or not 0 <= float(cfg.updates_per_frame) <= 64:
+    upf = cfg.updates_per_frame
+    if isinstance(upf, bool) or not isinstance(upf, int | float) or not 0 <= float(upf) <= 64:
         raise ValueError(f"updates_per_frame={cfg.updates_per_frame!r}: must be a number in [0, 64]")
     integer_at_least("checkpoint_every", cfg.checkpoint_every)
     integer_at_least("eval_every", cfg.eval_every, minimum=0)
