@@ -292,3 +292,23 @@ def test_fractional_updates_per_frame_and_the_before_after_comparison(tmp_path):
     assert diff == pytest.approx(
         result["tracking_steps"]["trained"]["mean"] - result["tracking_steps"]["start"]["mean"]
     )
+
+
+@pytest.mark.slow
+def test_optuna_sweep_maximises_the_suite_objective(tmp_path):
+    import subprocess
+    import sys
+
+    import yaml
+
+    cmd = [sys.executable, "-m", "uav_torchrl.train", "--multirun", "hydra/sweeper=optuna"]
+    cmd += ["hydra.sweeper.n_trials=2", "hydra.sweeper.direction=maximize", "hydra.sweeper.sampler.seed=0"]
+    cmd += ["algo.prior_weight=interval(0.1,10)", "episodes=1", "env.max_steps=30", "warmup_frames=20"]
+    cmd += ["batch_size=16", "frames_per_batch=10", "eval_every=0", "final_eval_episodes=2", "progress=false"]
+    cmd += ["logger=none", f"hydra.sweep.dir={tmp_path}"]
+    out = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    best = yaml.safe_load((tmp_path / "optimization_results.yaml").read_text())
+    assert 0.1 <= best["best_params"]["algo.prior_weight"] <= 10
+    assert sorted(p.name for p in tmp_path.iterdir() if p.is_dir()) == ["0", "1"]
+    assert all((tmp_path / j / "before_after.json").exists() for j in ("0", "1"))
