@@ -9,6 +9,7 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from tensordict import TensorDict
+from test_train import ALGO as TRAIN_ALGO
 
 from uav_torchrl.algos import make_actor, make_critic, make_env, make_loss
 from uav_torchrl.algos.diagnostics import compass_r, discounted_returns, held_out_diagnostics, prior_action
@@ -18,21 +19,7 @@ from uav_torchrl.envs import EnvConfig
 from uav_torchrl.train import update
 from uav_torchrl.transforms import TrajectoryCentering
 
-ALGO = {
-    "name": "kbddpg",
-    "prior": "phi_g - 10*phi_o",
-    "extra_nodes": 2,
-    "lr_actor": 5e-4,
-    "lr_critic": 2e-3,
-    "betas": [0.9, 0.999],
-    "gamma": 0.99,
-    "tau": 0.005,
-    "critic_cells": [32, 32],
-    "sigma_init": 0.3,
-    "sigma_end": 0.05,
-    "annealing_steps": 100,
-    "seed": 0,
-}
+ALGO = {**TRAIN_ALGO, "critic_cells": [32, 32]}
 
 
 class _Raw(torch.nn.Module):

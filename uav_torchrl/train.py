@@ -33,12 +33,11 @@ from uav_torchrl.algos import (
     make_critic,
     make_env,
     make_exploration,
-    make_loss,
     save_checkpoint,
 )
 from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT
 from uav_torchrl.algos.diagnostics import DIAGNOSTIC_FIELDS, held_out_diagnostics
-from uav_torchrl.algos.factory import OBS, bound_stats, critic_params, sync_critic
+from uav_torchrl.algos.factory import OBS, bound_stats, critic_params, make_algo_loss, sync_critic
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.experiments.stats import mean_ci
@@ -262,15 +261,7 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     env = make_env(env_config, config["state"], n, int(cfg.seed), fill)
     actor, critic = make_actor(algo, env), make_critic(algo, env)
     start_actor = copy.deepcopy(actor)  # the policy training starts from (KbDDPG: the prior), for the end
-    loss, updater = make_loss(
-        actor,
-        critic,
-        float(algo.gamma),
-        float(algo.tau),
-        str(algo.get("loss", "ddpg")),
-        float(algo.get("policy_noise", 0.2)),
-        float(algo.get("noise_clip", 0.5)),
-    )
+    loss, updater = make_algo_loss(actor, critic, algo)
     policy_delay = int(algo.get("policy_delay", 1))
     explore = make_exploration(actor, env, algo)
     betas = tuple(float(b) for b in algo.betas)

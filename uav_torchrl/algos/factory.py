@@ -246,6 +246,19 @@ def make_loss(
     return loss, SoftUpdate(loss, tau=tau)
 
 
+def make_algo_loss(actor: TensorDictModule, critic: ValueOperator, algo: Mapping[str, Any]):
+    """:func:`make_loss` with the ``algo.*`` keys (gamma, tau, loss, policy_noise, noise_clip)."""
+    return make_loss(
+        actor,
+        critic,
+        float(algo["gamma"]),
+        float(algo["tau"]),
+        str(algo.get("loss", "ddpg")),
+        float(algo.get("policy_noise", 0.2)),
+        float(algo.get("noise_clip", 0.5)),
+    )
+
+
 def critic_params(loss):  # -> TensorDictParams
     """The trainable critic parameters of a DDPGLoss or TD3Loss (both critics for TD3)."""
     return loss.qvalue_network_params if hasattr(loss, "qvalue_network_params") else loss.value_network_params

@@ -21,9 +21,9 @@ from uav_torchrl.files import atomic_write, strict_json
 
 def diagnose(checkpoint: str, env: Any, episodes: int = 16, seed: int = 90_000, k_p: float = 10.0) -> dict[str, Any]:
     """Held-out and training-log diagnostics of the agent in ``checkpoint`` (see the module docstring)."""
-    from uav_torchrl.algos import agent_from_checkpoint, load_checkpoint, make_actor, make_critic, make_env, make_loss
+    from uav_torchrl.algos import agent_from_checkpoint, load_checkpoint, make_actor, make_critic, make_env
     from uav_torchrl.algos.diagnostics import held_out_diagnostics
-    from uav_torchrl.algos.factory import sync_critic
+    from uav_torchrl.algos.factory import make_algo_loss, sync_critic
     from uav_torchrl.envs import EnvConfig
     from uav_torchrl.train import UPDATE_DIAGNOSTICS
 
@@ -33,16 +33,7 @@ def diagnose(checkpoint: str, env: Any, episodes: int = 16, seed: int = 90_000, 
     cfg = state["config"]
     shell = make_env(env_config, cfg["state"], num_envs=1, seed=0)
     actor, critic = make_actor(cfg["algo"], shell), make_critic(cfg["algo"], shell)
-    a = cfg["algo"]
-    loss, _ = make_loss(
-        actor,
-        critic,
-        float(a["gamma"]),
-        float(a["tau"]),
-        str(a.get("loss", "ddpg")),
-        float(a.get("policy_noise", 0.2)),
-        float(a.get("noise_clip", 0.5)),
-    )
+    loss, _ = make_algo_loss(actor, critic, cfg["algo"])
     try:
         loss.load_state_dict(state["loss"])
     except (RuntimeError, KeyError) as err:
