@@ -18,6 +18,7 @@ from tensordict.nn import TensorDictModule
 
 from uav_torchrl.algos.checkpoint import TrainedAgent
 from uav_torchrl.algos.factory import OBS, ActionBound, blocked_mask
+from uav_torchrl.baselines.prior import _PriorHeadingRate
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.transforms import PolicyObservation
 
@@ -49,11 +50,17 @@ def discounted_returns(rewards: torch.Tensor, alive: torch.Tensor, gamma: float)
     return g
 
 
+def prior_raw(obs: torch.Tensor, num_windows: int, k_p: float) -> torch.Tensor:
+    """phi_g - k_p phi_o [..., 1] from the policy state, unclipped: the baselines' prior formula
+    (:class:`uav_torchrl.baselines.PriorPolicy`) on the state's (rho, phi) pairs."""
+    names = PolicyObservation(num_windows).feature_names
+    ig, io = names.index("rho_g"), names.index("rho_o")
+    return _PriorHeadingRate(k_p, math.inf, 1)(obs[..., ig : ig + 2], obs[..., io : io + 2])
+
+
 def prior_action(obs: torch.Tensor, num_windows: int, k_p: float, omega_max: float) -> torch.Tensor:
     """pi0(s) = clip(phi_g - k_p phi_o) read from the policy state (the prior compiled into KbDDPG)."""
-    names = PolicyObservation(num_windows).feature_names
-    phi_g, phi_o = obs[..., names.index("phi_g")], obs[..., names.index("phi_o")]
-    return (phi_g - k_p * phi_o).clamp(-omega_max, omega_max)[..., None]
+    return prior_raw(obs, num_windows, k_p).clamp(-omega_max, omega_max)
 
 
 @torch.no_grad()
@@ -120,15 +127,14 @@ def held_out_diagnostics(
     alive = rec["alive"]
     obs, act = rec["obs"][alive], rec["action"][alive]
     omega_max = float(env_config.omega_max)
-    correction = (act[..., :1] - prior_action(obs, num_windows, k_p, omega_max)).squeeze(-1)
+    raw0 = prior_raw(obs, num_windows, k_p)
+    correction = (act[..., :1] - raw0.clamp(-omega_max, omega_max)).squeeze(-1)
     out["policy_shift"] = float(correction.abs().mean())
     free = rec["free"][alive]
     if free.any():
         out["policy_shift_free"] = float(correction[free].abs().mean())
         out["correction_mean_free"] = float(correction[free].mean())
         out["correction_compass_r"] = compass_r(correction[free], rec["heading"][alive][free])
-    names = PolicyObservation(num_windows).feature_names
-    raw0 = obs[:, names.index("phi_g")] - k_p * obs[:, names.index("phi_o")]
     out["prior_saturated_share"] = float((raw0.abs() > omega_max).float().mean())
     bound = next((m for m in actor.modules() if isinstance(m, ActionBound)), None)
     if bound is not None:  # where the actor's gradient dQ/da * da/draw is zeroed by the bound
