@@ -54,6 +54,8 @@ def evaluate_policy(
     # loaded once, the named baselines are built per batch (the random walk is seeded per batch)
     if checkpoint is not None:
         agent = agent_from_checkpoint(checkpoint, env_config)
+    if agent is not None:  # the trained agent's own search-cue keys (its state needs them)
+        env_config = agent.env_config(env_config)
     trained = agent.policy(env_config) if agent is not None else None
     if trained is None:
         make_policy(policy_name, env_config)

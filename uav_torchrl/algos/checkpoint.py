@@ -19,6 +19,8 @@ from uav_torchrl.transforms import make_state_transforms
 CHECKPOINT_FORMAT = 2
 #: checkpoint entries that must equal the resuming run's config (the episode count may grow)
 CONFIG_SECTIONS = ("algo", "env", "state", "predict")
+#: env keys that shape what the actor observes: a trained agent is evaluated with its own values
+OBSERVED_ENV_KEYS = ("search_block", "search_distance_weight")
 
 
 def save_checkpoint(path: Path, state: dict[str, Any]) -> None:
@@ -67,6 +69,11 @@ class TrainedAgent:
     state_config: Mapping[str, Any] | None
     predict: Mapping[str, Any] | None = None  # conf/predict keys; None = trained without the predictor
     predictor_state: Mapping[str, Any] | None = None
+    observed_env: Mapping[str, Any] | None = None  # OBSERVED_ENV_KEYS of the training env
+
+    def env_config(self, env_config: EnvConfig) -> EnvConfig:
+        """``env_config`` with the training env's observation keys (the search cue), so the state fits the actor."""
+        return EnvConfig.from_any(env_config, **dict(self.observed_env or {}))
 
     def wrap(self, env: UAVSearchTrackEnv) -> EnvBase:
         """``env`` with the GP fill transform when the agent was trained with it (learning off)."""
@@ -92,11 +99,13 @@ def agent_from_checkpoint(path: str, env_config: EnvConfig) -> TrainedAgent:
     cfg = state["config"]
     if "frame" not in (cfg["state"] or {}):  # written before state.frame existed: world-frame history
         cfg["state"] = {**(cfg["state"] or {}), "frame": "world"}
-    env = make_env(env_config, cfg["state"], num_envs=1, seed=0)  # for the specs only
+    trained_env = EnvConfig.from_any(cfg["env"])  # fills keys added after the checkpoint was written
+    observed = {k: getattr(trained_env, k) for k in OBSERVED_ENV_KEYS}
+    env = make_env(EnvConfig.from_any(env_config, **observed), cfg["state"], num_envs=1, seed=0)  # specs only
     actor = make_actor(cfg["algo"], env)
     try:
         actor.load_state_dict(state["actor"])
     except RuntimeError as err:
         raise ValueError(f"checkpoint={path!r}: the actor does not fit this env ({err})") from err
     predict = cfg["predict"] if state.get("predictor") is not None else None
-    return TrainedAgent(actor, cfg["state"], predict, state.get("predictor"))
+    return TrainedAgent(actor, cfg["state"], predict, state.get("predictor"), observed)

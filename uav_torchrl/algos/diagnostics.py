@@ -20,7 +20,7 @@ from uav_torchrl.algos.checkpoint import TrainedAgent
 from uav_torchrl.algos.factory import OBS, ActionBound, blocked_mask
 from uav_torchrl.baselines.prior import _PriorHeadingRate
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
-from uav_torchrl.transforms import PolicyObservation
+from uav_torchrl.transforms import feature_names_for, state_feature_names
 
 #: the Monte-Carlo return of a step is compared with Q only when it is exact (the episode terminated)
 #: or at least TAIL_STEPS steps of the episode follow it, so the truncated tail weighs at most
@@ -53,7 +53,7 @@ def discounted_returns(rewards: torch.Tensor, alive: torch.Tensor, gamma: float)
 def prior_raw(obs: torch.Tensor, num_windows: int, k_p: float) -> torch.Tensor:
     """phi_g - k_p phi_o [..., 1] from the policy state, unclipped: the baselines' prior formula
     (:class:`uav_torchrl.baselines.PriorPolicy`) on the state's (rho, phi) pairs."""
-    names = PolicyObservation(num_windows).feature_names
+    names = state_feature_names(num_windows)
     ig, io = names.index("rho_g"), names.index("rho_o")
     return _PriorHeadingRate(k_p, math.inf, 1)(obs[..., ig : ig + 2], obs[..., io : io + 2])
 
@@ -66,6 +66,7 @@ def prior_action(obs: torch.Tensor, num_windows: int, k_p: float, omega_max: flo
 @torch.no_grad()
 def _rollout(agent: TrainedAgent, env_config: EnvConfig, episodes: int, seed: int) -> dict[str, torch.Tensor]:
     """One episode per world of the deterministic actor: states, actions, rewards, masks ([T, n, ...])."""
+    env_config = agent.env_config(env_config)
     env = agent.wrap(UAVSearchTrackEnv(env_config, num_envs=episodes, seed=seed))
     policy = agent.policy(env_config)
     td = env.reset()
@@ -80,7 +81,7 @@ def _rollout(agent: TrainedAgent, env_config: EnvConfig, episodes: int, seed: in
         rec["reward"].append(nxt["reward"][:, 0])
         rec["alive"].append(alive.clone())
         rec["terminated"].append(nxt["terminated"][:, 0] & alive)
-        names = PolicyObservation((td[OBS].shape[-1] - 6) // 2).feature_names  # flags as the actor sees them
+        names = feature_names_for(td[OBS].shape[-1])  # flags as the actor sees them
         flags = td[OBS][:, [names.index("obstacle_visible"), names.index("target_visible")]]
         rec["free"].append((flags == 0).all(dim=1))
         rec["heading"].append(td["uav_heading"][:, 0].clone())

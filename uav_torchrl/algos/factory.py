@@ -20,7 +20,7 @@ from torchrl.objectives import DDPGLoss, SoftUpdate
 
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.models import LeanKAN, build_prior_kan
-from uav_torchrl.transforms import PolicyObservation, make_state_transforms
+from uav_torchrl.transforms import feature_names_for, make_state_transforms
 
 ALGOS = ("ddpg", "kan_ddpg", "kbddpg", "ddpgfd")
 KAN_IMPLS = ("lean", "pykan")  # LeanKAN (vectorised) or pykan's MultKAN itself (the reference)
@@ -149,7 +149,7 @@ def make_actor(algo: Mapping[str, Any], env: TransformedEnv) -> TensorDictModule
         cells = [int(c) for c in algo.get("actor_cells", [256, 256])]
         net: nn.Module = _TanhScale(MLP(in_features=n_obs, out_features=n_act, num_cells=cells), low, high)
     else:
-        names = PolicyObservation(n_obs // 2 - 3).feature_names
+        names = feature_names_for(n_obs)
         if name == "kbddpg":
             kan = build_prior_kan(
                 str(algo["prior"]), names, extra_nodes=int(algo["extra_nodes"]), seed=int(algo.get("seed", 0))

@@ -127,6 +127,7 @@ class UAVSearchTrackEnv(EnvBase):
             "entropy": torch.zeros(n, dtype=torch.float64, device=dev),
         }
         self._last: dict[str, torch.Tensor] | None = None
+        self._block_pool, self._block_centre = self._search_blocks(m, cfg.search_block, dev)
         self._make_specs()
         # Lay out every world now: impossible obstacle settings fail here, at construction.
         self._new_worlds(torch.arange(n, device=dev))
@@ -160,6 +161,8 @@ class UAVSearchTrackEnv(EnvBase):
             shape=shape,
             device=dev,
         )
+        if cfg.search_block > 0:
+            self.observation_spec["search_obs"] = real(1)
         if cfg.action_accel:
             low = torch.tensor([-cfg.omega_max, -cfg.accel_max], device=dev).expand(n, 2)
         else:
@@ -175,6 +178,36 @@ class UAVSearchTrackEnv(EnvBase):
         self._generator.manual_seed(int(seed) % (2**63))
 
     # ------------------------------------------------------------------ helpers
+    @staticmethod
+    def _search_blocks(m: int, block: int, dev: torch.device) -> tuple[torch.Tensor, torch.Tensor]:
+        """Averaging matrix [B, M] of the blocks of ``block`` cells along one axis (the last may be
+        shorter) and the blocks' centre coordinates [B]; empty when the search cue is off."""
+        if block <= 0:
+            return torch.zeros((0, m), dtype=torch.float64, device=dev), torch.zeros(0, device=dev)
+        ids = torch.arange(m, device=dev) // block
+        pool = (ids[None, :] == torch.arange(int(ids[-1]) + 1, device=dev)[:, None]).double()
+        pool = pool / pool.sum(dim=1, keepdim=True)
+        return pool, pool.float() @ torch.arange(m, device=dev, dtype=torch.float32)
+
+    def _search_bearing(self, pos: torch.Tensor, theta: torch.Tensor) -> torch.Tensor:
+        """phi_s [n, 1] (beyond the paper): bearing, relative to the heading, to the centre of the block
+        minimising mean(Phi) * A + w * distance / M over its obstacle-free cells, i.e. the least recently
+        seen reachable area nearby (Phi is high where the FOV has recently been, Sec 3.2)."""
+        cfg, pool, c, p, m = self.config, self._block_pool, self._block_centre, self._p, self._m
+        free = ((self._cells[:, p : p + m, p : p + m] & _OBSTACLE) == 0).double()  # obstacle cells are never reached
+        share = torch.einsum("ax,nxy,by->nab", pool, free, pool)
+        dens = torch.einsum("ax,nxy,by->nab", pool, self._info.density() * free, pool)
+        blocks = torch.where(share > 0, dens / share.clamp(min=1e-12), math.inf).float() * self._info.area
+        dx = c[None, :, None] - pos[:, 0, None, None]  # [n, B, 1]
+        dy = c[None, None, :] - pos[:, 1, None, None]  # [n, 1, B]
+        dist = (dx * dx + dy * dy).sqrt()  # [n, B, B]
+        best = (blocks + cfg.search_distance_weight * dist / self._m).flatten(1).argmin(dim=1)
+        b = len(c)
+        # aim at the block's centre kept R inside the border: the FOV still sees the edge, the UAV stays off it
+        lo, hi = float(cfg.fov_radius), float(self._m - 1 - cfg.fov_radius)
+        gx, gy = c[best // b].clamp(lo, hi) - pos[:, 0], c[best % b].clamp(lo, hi) - pos[:, 1]
+        return wrap_angle(torch.atan2(gy, gx) - theta)[:, None]
+
     def _fractions(self, distance: float) -> torch.Tensor:
         k = max(1, int(math.ceil(distance / 0.5)))
         return torch.arange(1, k + 1, device=self.device, dtype=torch.float32) / k
@@ -410,6 +443,8 @@ class UAVSearchTrackEnv(EnvBase):
             batch_size=[n],
             device=dev,
         )
+        if self.config.search_block > 0:
+            td.set("search_obs", self._search_bearing(st["uav_pos"], st["uav_theta"]))
         return td
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:

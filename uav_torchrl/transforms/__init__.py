@@ -9,7 +9,14 @@ from torchrl.envs.transforms import Compose, Transform
 
 from uav_torchrl.envs import EnvConfig
 
-from .state import DynamicWindowAverage, PolicyObservation, TrajectoryCentering, window_sizes
+from .state import (
+    DynamicWindowAverage,
+    PolicyObservation,
+    TrajectoryCentering,
+    feature_names_for,
+    state_feature_names,
+    window_sizes,
+)
 
 #: conf/state/default.yaml (a test keeps them equal); conf/state/paper.yaml differs in ``frame="world"``, the
 #: frame of every checkpoint written before the key existed (agent_from_checkpoint fills it in)
@@ -45,7 +52,9 @@ def make_state_transforms(
     if predicted is None:
         predicted = predictor_fill is not None
     flag = "target_known" if predicted else "target_visible"
-    keys = ("h_s", "obstacle_obs", "target_obs", "obstacle_visible", flag)
+    keys: tuple[str, ...] = ("h_s", "obstacle_obs", "target_obs", "obstacle_visible", flag)
+    if env_config.search_block > 0:  # beyond the paper: the env's search cue phi_s ends the state
+        keys += ("search_obs",)
     policy_obs = PolicyObservation(cfg["num_windows"], history_scale=history_scale, rho_scale=rho_scale, in_keys=keys)
     first = [predictor_fill] if predictor_fill is not None else []
     return Compose(*first, TrajectoryCentering(frame=str(cfg["frame"])), windows, policy_obs)
@@ -56,6 +65,8 @@ __all__ = [
     "DynamicWindowAverage",
     "PolicyObservation",
     "TrajectoryCentering",
+    "feature_names_for",
+    "state_feature_names",
     "make_state_transforms",
     "window_sizes",
 ]

@@ -126,10 +126,27 @@ class DynamicWindowAverage(_StatelessTransform):
         return observation_spec
 
 
+def state_feature_names(num_windows: int, search: bool = False) -> list[str]:
+    """Names of the policy state's columns (Sec 3.1 order), ``phi_s`` last with the search cue."""
+    hist = [f"h_{i}_{c}" for i in range(num_windows) for c in "xy"]
+    base = hist + ["rho_o", "phi_o", "rho_g", "phi_g", "obstacle_visible", "target_visible"]
+    return base + ["phi_s"] if search else base
+
+
+def feature_names_for(width: int) -> list[str]:
+    """The column names of a policy state ``width`` wide: 2 per window + 6, + 1 with the search cue."""
+    return state_feature_names((width - 6) // 2, search=(width - 6) % 2 == 1)
+
+
 class PolicyObservation(_StatelessTransform):
     """s_t = [h_s * history_scale, rho_o * rho_scale, phi_o, rho_g * rho_scale, phi_g, obstacle_visible,
     target_visible] (Sec 3.1), written to ``out_key``. ``feature_names`` names every column, the
-    names a symbolic prior policy may use."""
+    names a symbolic prior policy may use.
+
+    With a sixth in-key (``search_obs``, the env's ``search_block`` cue; beyond the paper) the state ends
+    with ``phi_s``, set to 0 while the target flag or the obstacle flag is on, so a prior ``... + phi_s``
+    steers by it only in free flight, where the paper's prior outputs 0.
+    """
 
     def __init__(
         self,
@@ -143,27 +160,31 @@ class PolicyObservation(_StatelessTransform):
         positive_number("state.rho_scale", rho_scale)
         self.num_windows = integer_at_least("state.num_windows", num_windows)
         self.history_scale, self.rho_scale = float(history_scale), float(rho_scale)
+        if len(in_keys) not in (5, 6):
+            raise ValueError(f"in_keys={list(in_keys)!r}: expected 5 keys, or 6 with the search cue")
+        self.search = len(in_keys) == 6
         super().__init__(in_keys=list(in_keys), out_keys=[out_key])
 
     @property
     def feature_names(self) -> list[str]:
-        hist = [f"h_{i}_{c}" for i in range(self.num_windows) for c in "xy"]
-        return hist + ["rho_o", "phi_o", "rho_g", "phi_g", "obstacle_visible", "target_visible"]
+        return state_feature_names(self.num_windows, self.search)
 
     def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
-        h_key, o_key, g_key, ov_key, tv_key = self.in_keys
+        h_key, o_key, g_key, ov_key, tv_key = self.in_keys[:5]
         obst, tgt = next_tensordict.get(o_key), next_tensordict.get(g_key)
         rho_scale = torch.tensor([self.rho_scale, 1.0], dtype=obst.dtype, device=obst.device)
-        state = torch.cat(
-            (
-                next_tensordict.get(h_key) * self.history_scale,
-                obst * rho_scale,
-                tgt * rho_scale,
-                next_tensordict.get(ov_key).to(obst.dtype),
-                next_tensordict.get(tv_key).to(obst.dtype),
-            ),
-            dim=-1,
-        )
+        flag = next_tensordict.get(tv_key).to(obst.dtype)
+        parts = [
+            next_tensordict.get(h_key) * self.history_scale,
+            obst * rho_scale,
+            tgt * rho_scale,
+            next_tensordict.get(ov_key).to(obst.dtype),
+            flag,
+        ]
+        if self.search:
+            free = (1 - flag) * (1 - parts[3])  # neither the target nor an obstacle in view
+            parts.append(next_tensordict.get(self.in_keys[5]).to(obst.dtype) * free)
+        state = torch.cat(parts, dim=-1)
         next_tensordict.set(self.out_keys[0], state)
         return next_tensordict
 
