@@ -108,21 +108,18 @@ def test_reward_scale_multiplies_the_rewards_the_critic_sees():
     batch = env.rollout(20, PriorPolicy(), break_when_any_done=False).reshape(-1)
     seen = []
 
-    class Spy(torch.nn.Module):
-        def __init__(self, inner):
-            super().__init__()
-            self.inner = inner
-            self.actor_network = inner.actor_network
-
-        def forward(self, td):
-            seen.append(td.get(("next", "reward")).clone())
-            return self.inner(td)
-
     actor, critic = make_actor(ALGO, env), make_critic(ALGO, env)
     loss, updater = make_loss(actor, critic, 0.99, 0.005)
+    value_loss = loss.loss_value
+
+    def spy(td):  # what the value loss (the critic's target) reads
+        seen.append(td.get(("next", "reward")).clone())
+        return value_loss(td)
+
+    loss.loss_value = spy
     opt_a = torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), lr=1e-3)
     opt_c = torch.optim.Adam(loss.value_network_params.flatten_keys().values(), lr=1e-3)
-    out = update(Spy(loss), updater, opt_a, opt_c, batch.clone(), None, 0.0, reward_scale=0.1)
+    out = update(loss, updater, opt_a, opt_c, batch.clone(), None, 0.0, reward_scale=0.1)
     assert torch.allclose(seen[0], 0.1 * batch.get(("next", "reward")))
     assert set(out) >= {"q_pred", "q_target", "actor_grad_norm", "zero_grad_share"}
     assert out["actor_grad_norm"] > 0 and 0.0 <= out["zero_grad_share"] <= 1.0
@@ -299,3 +296,23 @@ def test_optuna_sweep_maximises_the_suite_objective(tmp_path):
     assert 0.1 <= best["best_params"]["algo.prior_weight"] <= 10
     assert sorted(p.name for p in tmp_path.iterdir() if p.is_dir()) == ["0", "1"]
     assert all((tmp_path / j / "before_after.json").exists() for j in ("0", "1"))
+
+
+def test_update_reuses_the_actor_loss_action_and_skips_the_actor_while_delayed():
+    from uav_torchrl.algos.factory import capture_actions, loss_parts
+
+    env = make_env(EnvConfig(max_steps=20), None, num_envs=4, seed=0)
+    batch = env.rollout(20, PriorPolicy(), break_when_any_done=False).reshape(-1)
+    actor, critic = make_actor(ALGO, env), make_critic(ALGO, env)
+    loss, updater = make_loss(actor, critic, 0.99, 0.005)
+    with capture_actions(loss.actor_network) as seen:
+        loss_parts(loss).actor(batch.clone())
+    assert len(seen) == 1 and seen[0].requires_grad
+    torch.testing.assert_close(seen[0].detach(), actor(batch.clone())["action"].detach())
+    opt_a = torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), lr=1e-2)
+    opt_c = torch.optim.Adam(loss.value_network_params.flatten_keys().values(), lr=1e-2)
+    before = [p.detach().clone() for p in loss.actor_network_params.flatten_keys().values()]
+    out = update(loss, updater, opt_a, opt_c, batch.clone(), None, 0.0, train_actor=False)
+    after = list(loss.actor_network_params.flatten_keys().values())
+    assert all(torch.equal(a, b) for a, b in zip(before, after, strict=True))
+    assert math.isnan(out["loss_actor"]) and math.isnan(out["actor_grad_norm"]) and not math.isnan(out["loss_value"])

@@ -6,6 +6,8 @@ import copy
 
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from uav_torchrl.models import LeanKAN, build_prior_kan, parse_prior
 from uav_torchrl.transforms import PolicyObservation
@@ -81,3 +83,30 @@ def test_lean_survives_deepcopy_and_is_a_module(compiled):
 def test_bad_priors_are_named(expr, msg):
     with pytest.raises(ValueError, match=f"algo.prior=.*{msg}"):
         parse_prior(expr, NAMES)
+
+
+@settings(max_examples=30, deadline=None)
+@given(scale=st.floats(0.1, 5.0), shift=st.floats(-3.0, 3.0), seed=st.integers(0, 2**16))
+def test_closed_form_cubic_bases_equal_cox_de_boor(compiled, scale, shift, seed):
+    layer = LeanKAN(compiled).layers[0]
+    assert layer._uniform_cubic()
+    x = torch.randn(64, layer.grid.shape[0], generator=torch.Generator().manual_seed(seed)) * scale + shift
+    torch.testing.assert_close(layer._uniform_cubic_bases(x), layer._cox_de_boor(x), atol=2e-6, rtol=0)
+    x.requires_grad_(True)  # with an input gradient the bases stay in the graph, d/dx as the recursion's
+    g_fast = torch.autograd.grad(layer._b_splines(x).pow(2).sum(), x)[0]
+    g_ref = torch.autograd.grad(layer._cox_de_boor(x).pow(2).sum(), x)[0]
+    torch.testing.assert_close(g_fast, g_ref, atol=1e-4, rtol=1e-4)
+
+
+def test_non_uniform_grid_falls_back_to_the_recursion(compiled):
+    lean = LeanKAN(compiled)
+    layer = lean.layers[0]
+    state = lean.state_dict()
+    grid = state["layers.0.grid"].clone()
+    grid[:, 5] += 0.05  # one knot moved: no longer uniform
+    state["layers.0.grid"] = grid
+    lean.load_state_dict(state)
+    x = torch.randn(32, layer.grid.shape[0])
+    assert not layer._uniform_cubic()
+    torch.testing.assert_close(layer._b_splines(x), layer._cox_de_boor(x))
+    assert layer._fast is False

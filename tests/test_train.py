@@ -102,6 +102,7 @@ def test_two_episode_training_run(tmp_path, algo):
         "env.num_obstacles=0",
         "eval_every=1",
         "eval_episodes=2",
+        "++algo.actor_delay_frames=0",  # the actor trains in this short run (during a delay its loss is NaN)
         cwd=tmp_path,
     )
     assert out.returncode == 0, out.stderr

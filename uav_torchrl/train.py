@@ -37,7 +37,15 @@ from uav_torchrl.algos import (
 )
 from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT
 from uav_torchrl.algos.diagnostics import DIAGNOSTIC_FIELDS, held_out_diagnostics
-from uav_torchrl.algos.factory import OBS, bound_stats, critic_params, make_algo_loss, sync_critic
+from uav_torchrl.algos.factory import (
+    OBS,
+    bound_stats,
+    capture_actions,
+    critic_params,
+    loss_parts,
+    make_algo_loss,
+    sync_critic,
+)
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.experiments.stats import mean_ci
@@ -71,6 +79,16 @@ EVAL_FIELDS = ("coverage", "search_success_rate", "tracking_steps", "collision_r
 #: held-out diagnostics logged beside each evaluation (uav_torchrl.algos.diagnostics)
 DIAG_EPISODES, DIAG_SEED = 8, 90_000
 LOGGERS = ("csv", "tensorboard", "wandb", "none")
+#: torch.optim.Adam implementations (``adam=``): fused (one kernel, ~4x faster steps on this CPU), foreach, for_loop
+ADAM_IMPLS = ("fused", "foreach", "for_loop")
+#: KbDDPG's prior anchor pi0(s), computed once per stored transition rather than once per update
+ANCHOR_KEY = "anchor_action"
+
+
+def make_adam(params, lr: float, betas: tuple[float, ...], impl: str = "fused") -> torch.optim.Adam:
+    """Adam (Table 1 l and beta) with the chosen implementation; same update rule, different kernels."""
+    kw = {"fused": {"fused": True}, "foreach": {"foreach": True}, "for_loop": {"foreach": False}}[impl]
+    return torch.optim.Adam(params, lr=lr, betas=betas, **kw)
 
 
 def validate(cfg: DictConfig) -> None:
@@ -90,6 +108,8 @@ def validate(cfg: DictConfig) -> None:
     integer_at_least("eval_episodes", cfg.eval_episodes)
     integer_at_least("final_eval_episodes", cfg.get("final_eval_episodes", 0), minimum=0)
     integer_at_least("algo.actor_delay_frames", cfg.algo.get("actor_delay_frames", 0), minimum=0)
+    if str(cfg.get("adam", "fused")) not in ADAM_IMPLS:
+        raise ValueError(f"adam={cfg.adam!r}: expected one of {ADAM_IMPLS}")
     if str(cfg.logger) not in LOGGERS:
         raise ValueError(f"logger={cfg.logger!r}: unknown logger, expected one of {LOGGERS}")
     if cfg.use_predictor:  # builds (does not fit) the predictor: its keys are checked there
@@ -142,38 +162,44 @@ def update(
         batch = torch.cat((batch.select(*keys), demo.select(*keys)), dim=0)
     if reward_scale != 1.0:
         batch.set(("next", "reward"), batch.get(("next", "reward")) * reward_scale)
-    out = loss(batch)
-    value_loss = out["loss_value"] if "loss_value" in out.keys() else out["loss_qvalue"]  # DDPGLoss | TD3Loss
-    actor_loss = out["loss_actor"]
-    if demo is not None:
-        pred = loss.actor_network(demo.select(OBS).clone())["action"]
-        actor_loss = actor_loss + bc_weight * ((pred - demo["action"]) ** 2).mean()
-    if anchor is not None and anchor_weight > 0:
-        obs = batch.select(OBS)
-        with torch.no_grad():
-            target = anchor(obs.clone())["action"]
-        pred = loss.actor_network(obs.clone())["action"]
-        q_scale = out["pred_value"].detach().abs().mean().clamp(min=1e-6)
-        actor_loss = actor_loss / q_scale + anchor_weight * ((pred - target) ** 2).mean()
-    # both backward passes before either step: the actor loss reads the critic's weights (detached,
-    # same storage), so an in-place critic step first would invalidate its graph
+    value_loss, meta = loss_parts(loss).value(batch)
     opt_critic.zero_grad()
     opt_actor.zero_grad()
-    (value_loss + actor_loss).backward()  # the actor's gradient is measured even when not stepped
-    grads = [p.grad for g in opt_actor.param_groups for p in g["params"] if p.grad is not None]
-    grad_norm = float(torch.linalg.vector_norm(torch.stack([g.norm() for g in grads]))) if grads else 0.0
-    opt_critic.step()
+    grad_norm = math.nan
     if train_actor:
+        with capture_actions(loss.actor_network) as pred:  # pi(s) as the actor loss computed it
+            actor_loss, _ = loss_parts(loss).actor(batch)
+        if demo is not None:
+            demo_pred = loss.actor_network(demo.select(OBS).clone())["action"]
+            actor_loss = actor_loss + bc_weight * ((demo_pred - demo["action"]) ** 2).mean()
+        if anchor is not None and anchor_weight > 0:
+            if ANCHOR_KEY in batch.keys():  # stored with the transition (train())
+                target = batch.get(ANCHOR_KEY)
+            else:
+                with torch.no_grad():
+                    target = anchor(batch.select(OBS).clone())["action"]
+            q_scale = meta["pred_value"].detach().abs().mean().clamp(min=1e-6)
+            actor_loss = actor_loss / q_scale + anchor_weight * ((pred[0] - target) ** 2).mean()
+        # one backward before either step: the actor loss reads the critic's weights (detached, same
+        # storage), so an in-place critic step first would invalidate its graph
+        (value_loss + actor_loss).backward()
+        grads = [p.grad for g in opt_actor.param_groups for p in g["params"] if p.grad is not None]
+        grad_norm = float(torch.linalg.vector_norm(torch.stack([g.norm() for g in grads]))) if grads else 0.0
+        opt_critic.step()
         opt_actor.step()
+    else:  # critic only (the actor delay, TD3's policy delay): no actor loss is computed
+        actor_loss = torch.full((), math.nan)
+        value_loss.backward()
+        opt_critic.step()
     updater.step()
     stats = bound_stats(loss.actor_network)
     return {
         "loss_value": float(value_loss.detach()),
         "loss_actor": float(actor_loss.detach()),
-        "q_pred": float(out["pred_value"].detach().mean()),
-        "q_target": float(out["target_value"].detach().mean()),
+        "q_pred": float(meta["pred_value"].detach().mean()),
+        "q_target": float(meta["target_value"].detach().mean()),
         "actor_grad_norm": grad_norm,
-        "zero_grad_share": stats["blocked"] if stats is not None else math.nan,
+        "zero_grad_share": stats["blocked"] if stats is not None and train_actor else math.nan,
     }
 
 
@@ -265,8 +291,9 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     policy_delay = int(algo.get("policy_delay", 1))
     explore = make_exploration(actor, env, algo)
     betas = tuple(float(b) for b in algo.betas)
-    opt_actor = torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), lr=algo.lr_actor, betas=betas)
-    opt_critic = torch.optim.Adam(critic_params(loss).flatten_keys().values(), lr=algo.lr_critic, betas=betas)
+    adam = str(cfg.get("adam", "fused"))
+    opt_actor = make_adam(loss.actor_network_params.flatten_keys().values(), algo.lr_actor, betas, adam)
+    opt_critic = make_adam(critic_params(loss).flatten_keys().values(), algo.lr_critic, betas, adam)
     buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(int(cfg.buffer_size)), batch_size=int(cfg.batch_size))
     demos, n_demo = None, 0
     if algo.name == "ddpgfd":
@@ -404,7 +431,11 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
         data = next(iterator).reshape(n, -1)
         t1 = time.perf_counter()
         clock["collect_s"] += t1 - t0
-        buffer.extend(data.reshape(-1).select(*BUFFER_KEYS))
+        stored = data.reshape(-1).select(*BUFFER_KEYS)
+        if anchor_weight > 0 and (len(buffer) == 0 or ANCHOR_KEY in buffer[:1].keys()):  # not in older buffers
+            with torch.no_grad():
+                stored.set(ANCHOR_KEY, start_actor(stored.select(OBS).clone())["action"])
+        buffer.extend(stored)
         frames += data.numel()
         explore[1].step(data.numel())
         if len(buffer) >= max(int(cfg.warmup_frames), int(cfg.batch_size)):

@@ -7,10 +7,12 @@ a replay buffer seeded with demonstrations of the prior policy, with a behaviour
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
+import contextlib
+from collections.abc import Callable, Iterator, Mapping
+from typing import Any, NamedTuple
 
 import torch
+from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
 from torchrl.envs import TransformedEnv
@@ -244,6 +246,35 @@ def make_loss(
         loss = DDPGLoss(actor, critic, delay_actor=True, delay_value=True, loss_function="l2")
     loss.make_value_estimator(gamma=gamma)
     return loss, SoftUpdate(loss, tau=tau)
+
+
+class LossParts(NamedTuple):
+    """The value and actor halves of a TorchRL loss module, each ``batch -> (loss, metadata)``."""
+
+    value: Callable[[TensorDictBase], tuple[torch.Tensor, dict]]
+    actor: Callable[[TensorDictBase], tuple[torch.Tensor, dict]]
+
+
+def loss_parts(loss) -> LossParts:
+    """DDPGLoss.loss_value / loss_actor or TD3Loss.value_loss / actor_loss: computed apart, the actor half can
+    be skipped while the actor is not trained (its forward and backward cost as much as the critic's)."""
+    from torchrl.objectives import TD3Loss
+
+    if isinstance(loss, TD3Loss):
+        return LossParts(loss.value_loss, loss.actor_loss)
+    return LossParts(loss.loss_value, loss.loss_actor)
+
+
+@contextlib.contextmanager
+def capture_actions(actor: TensorDictModule) -> Iterator[list[torch.Tensor]]:
+    """Collects the ``action`` each forward of ``actor`` writes (with its graph) while the block runs, so the
+    actor loss's own pi(s) can be reused (KbDDPG's prior anchor) instead of a second actor pass."""
+    seen: list[torch.Tensor] = []
+    handle = actor.register_forward_hook(lambda _m, _args, out: seen.append(out.get("action")))
+    try:
+        yield seen
+    finally:
+        handle.remove()
 
 
 def make_algo_loss(actor: TensorDictModule, critic: ValueOperator, algo: Mapping[str, Any]):

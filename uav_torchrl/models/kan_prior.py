@@ -79,6 +79,7 @@ class _LeanLayer(nn.Module):
         self.scale_base = nn.Parameter(act.scale_base.detach().clone())
         self.scale_sp = nn.Parameter(act.scale_sp.detach().clone())
         self.register_buffer("mask", act.mask.detach().clone())
+        self._fast: bool | None = None  # closed-form bases apply (decided on the first call)
         for name, p in (
             ("subnode_scale", subnode_scale),
             ("subnode_bias", subnode_bias),
@@ -105,7 +106,47 @@ class _LeanLayer(nn.Module):
             self.groups.append((name, sym.funs[edges[0][0]][edges[0][1]]))
         self.out_dim = int(sym.out_dim)
 
+    def _load_from_state_dict(self, *args, **kwargs) -> None:  # a loaded grid is checked again
+        self._fast = None
+        super()._load_from_state_dict(*args, **kwargs)
+
+    def _uniform_cubic(self) -> bool:
+        """Whether every input's grid is uniform and k = 3 (pykan's default): closed-form bases apply."""
+        if self.k != 3:
+            return False
+        step = self.grid[:, 1:] - self.grid[:, :-1]
+        return bool(torch.allclose(step, step[:, :1].expand_as(step), rtol=1e-5, atol=1e-6) and (step > 0).all())
+
     def _b_splines(self, x: torch.Tensor) -> torch.Tensor:
+        """B-spline bases [batch, in, G + k]: closed form on a uniform cubic grid, else Cox-de Boor.
+
+        The bases depend on the input only, so without an input gradient they are built outside autograd
+        (the spline parameters' gradients flow through the einsum with ``coef``)."""
+        if self._fast is None:
+            self._fast = self._uniform_cubic()
+        if not self._fast:
+            return self._cox_de_boor(x)
+        with torch.set_grad_enabled(torch.is_grad_enabled() and x.requires_grad):
+            return self._uniform_cubic_bases(x)
+
+    def _uniform_cubic_bases(self, x: torch.Tensor) -> torch.Tensor:
+        """Uniform cubic B-splines: in interval i (t in [0, 1)) the nonzero bases B_{i-3} .. B_i are
+        (1-t)^3/6, (3t^3 - 6t^2 + 4)/6, (-3t^3 + 3t^2 + 3t + 1)/6, t^3/6; zero outside the grid."""
+        grid = self.grid
+        n_int = grid.shape[1] - 1  # G + 2k intervals
+        u = (x - grid[:, 0]) / (grid[:, 1] - grid[:, 0])
+        inside = (u >= 0) & (u < n_int)
+        idx = u.detach().floor().clamp(0, n_int - 1)
+        t = u - idx
+        t2 = t * t
+        t3 = t2 * t
+        w = torch.stack(((1 - t) ** 3, 3 * t3 - 6 * t2 + 4, -3 * t3 + 3 * t2 + 3 * t + 1, t3), dim=-1)
+        w = w * (inside.to(x.dtype) / 6)[..., None]
+        pos = idx.long()[..., None] + torch.arange(4, device=x.device)  # basis j sits at j + 3
+        out = torch.zeros((*x.shape, n_int + 3), dtype=x.dtype, device=x.device).scatter(-1, pos, w)
+        return out[..., 3 : 3 + n_int - self.k]
+
+    def _cox_de_boor(self, x: torch.Tensor) -> torch.Tensor:
         """B-spline bases [batch, in, G + k] by the Cox-de Boor recursion (as pykan's B_batch)."""
         grid = self.grid[None]  # [1, in, G + 2k + 1]
         xs = x[:, :, None]
@@ -117,9 +158,10 @@ class _LeanLayer(nn.Module):
         return torch.nan_to_num(value)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        spline = torch.einsum("bic,ijc->bij", self._b_splines(x), self.coef)
-        numeric = self.mask * (self.scale_base * self.base_fun(x)[:, :, None] + self.scale_sp * spline)
-        y = numeric.sum(dim=1)
+        # sum_i mask_ij (scale_base_ij b(x_i) + scale_sp_ij sum_c coef_ijc B_c(x_i)) as two matmuls
+        bases = self._b_splines(x)  # [batch, in, C]
+        w_sp = (self.coef * (self.mask * self.scale_sp)[:, :, None]).transpose(1, 2)  # [in, C, out]
+        y = bases.flatten(1) @ w_sp.reshape(-1, w_sp.shape[-1]) + self.base_fun(x) @ (self.mask * self.scale_base)
         for g, (_, fun) in enumerate(self.groups):
             i_idx, j_idx = getattr(self, f"sym_i{g}"), getattr(self, f"sym_j{g}")
             aff, m = getattr(self, f"sym_affine{g}"), getattr(self, f"sym_mask{g}")
