@@ -5,16 +5,43 @@ keep stepping: the cost of the step itself), ``step+reset`` steps through TorchR
 ``step_and_maybe_reset`` so finished worlds get a new random map as a collector would (this fixed
 action collides often, so resets are frequent). Prints the per-step cost ratio size 300 / 125
 (target <= 1.3: the per-step update is O(R^2), independent of M). Run: ``python benchmarks/env_throughput.py``.
+
+``--reference`` also times ``reference_env.LiteralEnv`` (one world in numpy, the paper's formulas literally:
+full-map density update and entropy sum every step) on default maps in the same run and prints the batched
+env's throughput at 1024 worlds as a multiple of it (issue 13 targets: >= 20x step only, >= 15x with resets).
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 import time
+from pathlib import Path
 
 import torch
 
 from uav_torchrl.envs import UAVSearchTrackEnv
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from reference_env import LiteralEnv  # noqa: E402
+
+
+def reference_steps_per_second(steps: int, size: int = 125, seed: int = 0) -> float:
+    """LiteralEnv on the batched env's own default maps (a new map after each collision or episode end)."""
+    env = UAVSearchTrackEnv(num_envs=1, size=size, seed=seed)
+    elapsed, done = 0.0, 0
+    while done < steps:
+        td = env.reset()
+        maps = env.world_maps(0)
+        ref = LiteralEnv(env.config, maps["obstacle"], maps["occlusion"], seed=seed + done)
+        ref.reset(td["uav_position"][0].numpy(), float(td["uav_heading"][0, 0]), td["target_position"][0].numpy(), 0.0)
+        start = time.perf_counter()
+        for _ in range(min(env.config.max_steps, steps - done)):
+            done += 1
+            if ref.step(0.1)[1]:  # collided: a new world
+                break
+        elapsed += time.perf_counter() - start
+    return done / elapsed
 
 
 def steps_per_second(num_envs: int, size: int, steps: int, reset: bool = True, compile_fov: bool = False) -> float:
@@ -40,6 +67,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=200, help="timed steps per configuration")
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: torch default)")
     parser.add_argument("--compile", action="store_true", help="also time env.compile_fov=true at 1024 worlds")
+    parser.add_argument("--reference", action="store_true", help="also time the literal numpy single-world env")
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -56,6 +84,13 @@ def main() -> None:
     for n in (1, 16, 256, 1024):
         print(f"  num_envs={n:<5} {rates[n, 125] / rates[n, 300]:.3f}")
     print(f"\nnum_envs=1024 size=125: {rates[1024, 125]:,.0f} env-steps/s (target >= 100,000)")
+    if args.reference:
+        ref = reference_steps_per_second(args.steps * 10)
+        step_only = rates[1024, 125]
+        with_reset = steps_per_second(1024, 125, args.steps)
+        print(f"\nliteral numpy single-world env (reference_env.py), size 125: {ref:,.0f} env-steps/s")
+        print(f"  batched, 1024 worlds, step only:  {step_only / ref:6.1f}x the reference (target >= 20)")
+        print(f"  batched, 1024 worlds, with reset: {with_reset / ref:6.1f}x the reference (target >= 15)")
     if args.compile:
         print("\ncompile_fov=true (torch.compile of the FOV kernel), num_envs=1024:")
         for size in (125, 300):

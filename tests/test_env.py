@@ -329,3 +329,30 @@ def test_compiled_fov_kernel_matches_eager():
     assert torch.equal(a["next", "coverage"], b["next", "coverage"])
     assert torch.equal(a["next", "observation"], b["next", "observation"])
     assert torch.allclose(a["next", "entropy"], b["next", "entropy"], atol=1e-9)
+
+
+def test_literal_numpy_reference_env_follows_the_same_formulas():
+    """benchmarks/reference_env.py (full-map density update and entropy every step, Sec 3.2) reproduces the
+    batched env's UAV path, entropy H_t and coverage: it is a fair yardstick for env_throughput.py."""
+    import sys
+    from pathlib import Path
+
+    import numpy as np
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+    from reference_env import LiteralEnv
+
+    env = UAVSearchTrackEnv(num_envs=1, seed=3, num_obstacles=0)
+    env.reset()
+    td = env.place(uav_position=torch.tensor([[62.0, 62.0]]), uav_heading=torch.tensor([0.0]))
+    maps = env.world_maps(0)
+    ref = LiteralEnv(env.config, maps["obstacle"], maps["occlusion"])
+    ref.reset(td["uav_position"][0].numpy(), 0.0, td["target_position"][0].numpy(), 0.0)
+    for _ in range(120):
+        td["action"] = torch.tensor([[0.1]])
+        td = env.step(td)["next"]
+        ref.step(0.1)
+        assert np.allclose(td["uav_position"][0].numpy(), ref.pos, atol=1e-3)
+        assert abs(float(td["entropy"][0, 0]) - ref.entropy) < 1e-4
+    # within 5 cells: float32 (env) and float64 (reference) positions differ at the FOV edge
+    assert float(td["coverage"][0, 0]) == pytest.approx(ref.covered.mean(), abs=5 / 125**2)
