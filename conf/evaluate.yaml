@@ -12,6 +12,7 @@ relocalise_window: 20   # a loss counts as re-localised if the target is seen ag
 k_p: 10.0               # prior policy's avoidance coefficient (Table 1)
 pictures: 3             # episode pictures of the first worlds
 progress: true          # tqdm progress bar
+device: cpu             # cpu | cuda | cuda:N | auto (CUDA when present): env and actor run there
 hydra:
   run:
     dir: outputs/evaluate/${policy}/${now:%Y-%m-%d_%H-%M-%S}

@@ -11,6 +11,7 @@ seed: 0
 frames_per_batch: 50    # env steps collected between update rounds
 updates_per_frame: 1    # gradient updates per collected env step (Algorithm 1: one per step); fractions allowed (0.25: one per 4 steps)
 batch_size: 256
+device: cpu             # cpu | cuda | cuda:N | auto (CUDA when present): env, networks, replay buffer (the GP stays on the CPU)
 adam: fused             # torch.optim.Adam kernel: fused (default; ~4x faster optimiser steps here) | foreach | for_loop
 buffer_size: 100000
 warmup_frames: 500      # frames collected before the first update

@@ -74,3 +74,18 @@ def test_obstacles_that_cannot_fit():
 def test_bad_num_envs():
     with pytest.raises(ValueError, match="num_envs=0"):
         UAVSearchTrackEnv(num_envs=0)
+
+
+def test_device_key_resolves_and_names_bad_values():
+    import torch
+
+    from uav_torchrl.validation import resolve_device
+
+    assert resolve_device("device", "cpu") == torch.device("cpu")
+    assert resolve_device("device", "auto").type == ("cuda" if torch.cuda.is_available() else "cpu")
+    for bad in ("gpu0", "meta", 3.5):
+        with pytest.raises(ValueError, match=r"^device="):
+            resolve_device("device", bad)
+    if not torch.cuda.is_available():
+        with pytest.raises(ValueError, match="CUDA is not available"):
+            resolve_device("device", "cuda")

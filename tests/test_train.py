@@ -103,6 +103,7 @@ def test_two_episode_training_run(tmp_path, algo):
         "eval_every=1",
         "eval_episodes=2",
         "++algo.actor_delay_frames=0",  # the actor trains in this short run (during a delay its loss is NaN)
+        "device=auto",  # CUDA when present, else the CPU: nothing may hard-code the CPU
         cwd=tmp_path,
     )
     assert out.returncode == 0, out.stderr
@@ -289,7 +290,13 @@ def test_evaluate_a_trained_checkpoint(tmp_path):
     assert out.returncode == 0, out.stderr
     ckpt = train_dir / "checkpoint.pt"
     out = run_module(
-        "uav_torchrl.evaluate", f"checkpoint={ckpt}", "episodes=4", "env.max_steps=40", "progress=false", cwd=eval_dir
+        "uav_torchrl.evaluate",
+        f"checkpoint={ckpt}",
+        "episodes=4",
+        "env.max_steps=40",
+        "progress=false",
+        "device=auto",
+        cwd=eval_dir,
     )
     assert out.returncode == 0, out.stderr
     assert "policy=checkpoint" in out.stdout and (eval_dir / "metrics.json").exists()

@@ -23,7 +23,7 @@ from uav_torchrl.experiments.episodes import EPISODE_METRICS, run_batch
 from uav_torchrl.experiments.stats import mean_ci, proportion_ci
 from uav_torchrl.files import atomic_write
 from uav_torchrl.policies import make_policy
-from uav_torchrl.validation import integer_at_least
+from uav_torchrl.validation import integer_at_least, resolve_device
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 
@@ -41,6 +41,7 @@ def evaluate_policy(
     progress: bool = False,
     checkpoint: str | None = None,
     agent: TrainedAgent | None = None,
+    device: str | torch.device | None = None,
 ) -> tuple[dict[str, dict[str, float]], dict[str, torch.Tensor]]:
     """Run ``episodes`` episodes of ``policy_name``; returns (summary with 95% CIs, per-episode metrics).
 
@@ -54,6 +55,10 @@ def evaluate_policy(
     # loaded once, the named baselines are built per batch (the random walk is seeded per batch)
     if checkpoint is not None:
         agent = agent_from_checkpoint(checkpoint, env_config)
+    if device is None:  # a trained agent runs where its actor is (training's own device); baselines on the CPU
+        device = next(agent.actor.parameters()).device if agent is not None else "cpu"
+    elif agent is not None:
+        agent.actor.to(device)
     if agent is not None:  # the trained agent's own search-cue keys (its state needs them)
         env_config = agent.env_config(env_config)
     trained = agent.policy(env_config) if agent is not None else None
@@ -64,7 +69,7 @@ def evaluate_policy(
     bar = tqdm(total=batches * env_config.max_steps, disable=not progress, desc=f"evaluate {policy_name}")
     for b in range(batches):
         n = min(batch_size, episodes - b * batch_size)
-        env = UAVSearchTrackEnv(env_config, num_envs=n, seed=suite_seed + b)
+        env = UAVSearchTrackEnv(env_config, num_envs=n, seed=suite_seed + b, device=device)
         if agent is not None:
             env = agent.wrap(env)
         policy = trained if trained is not None else make_policy(policy_name, env_config, k_p=k_p, seed=suite_seed + b)
@@ -130,6 +135,7 @@ def main(cfg: DictConfig) -> dict[str, Any]:
         pictures=int(cfg.pictures),
         progress=bool(cfg.progress),
         checkpoint=cfg.get("checkpoint"),
+        device=resolve_device("device", cfg.get("device", "cpu")),
     )
     write_results(out, name, OmegaConf.to_container(cfg, resolve=True), summary, data)
     print(format_table(name, summary))

@@ -51,7 +51,7 @@ from uav_torchrl.envs import EnvConfig
 from uav_torchrl.experiments.stats import mean_ci
 from uav_torchrl.files import atomic_torch_save, atomic_write, pyplot, save_figure, strict_json
 from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor, predict_config
-from uav_torchrl.validation import integer_at_least, positive_number
+from uav_torchrl.validation import integer_at_least, positive_number, resolve_device
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 LOG_FIELDS = (
@@ -94,6 +94,7 @@ def make_adam(params, lr: float, betas: tuple[float, ...], impl: str = "fused") 
 def validate(cfg: DictConfig) -> None:
     """One ValueError naming the first bad training key."""
     check_algo(str(cfg.algo.name))
+    resolve_device("device", cfg.get("device", "cpu"))
     integer_at_least("episodes", cfg.episodes)
     integer_at_least("num_envs", cfg.num_envs)
     integer_at_least("frames_per_batch", cfg.frames_per_batch)
@@ -215,7 +216,7 @@ def compare_to_start(
     and collisions (``helped`` needs the difference's interval above 0 and no more collisions)."""
     from uav_torchrl.evaluate import evaluate_policy
 
-    _, a = evaluate_policy("start", env_config, episodes, suite_seed=suite_seed, agent=start)
+    _, a = evaluate_policy("start", env_config, episodes, suite_seed=suite_seed, agent=start)  # on the actors' device
     _, b = evaluate_policy("trained", env_config, episodes, suite_seed=suite_seed, agent=trained)
     out: dict[str, dict[str, Any]] = {}
     for k in COMPARE_FIELDS:
@@ -284,8 +285,9 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
         p = config["predict"]
         fill = make_fill(make_predictor(p, int(cfg.seed)), AccelerationDataset(p["w"], p["m"], p["max_episodes"]), p)
     n = int(cfg.num_envs)
-    env = make_env(env_config, config["state"], n, int(cfg.seed), fill)
-    actor, critic = make_actor(algo, env), make_critic(algo, env)
+    device = resolve_device("device", cfg.get("device", "cpu"))
+    env = make_env(env_config, config["state"], n, int(cfg.seed), fill, device=device)
+    actor, critic = make_actor(algo, env).to(device), make_critic(algo, env).to(device)
     start_actor = copy.deepcopy(actor)  # the policy training starts from (KbDDPG: the prior), for the end
     loss, updater = make_algo_loss(actor, critic, algo)
     policy_delay = int(algo.get("policy_delay", 1))
@@ -294,14 +296,16 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     adam = str(cfg.get("adam", "fused"))
     opt_actor = make_adam(loss.actor_network_params.flatten_keys().values(), algo.lr_actor, betas, adam)
     opt_critic = make_adam(critic_params(loss).flatten_keys().values(), algo.lr_critic, betas, adam)
-    buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(int(cfg.buffer_size)), batch_size=int(cfg.batch_size))
+    buffer = TensorDictReplayBuffer(
+        storage=LazyTensorStorage(int(cfg.buffer_size), device=device), batch_size=int(cfg.batch_size)
+    )
     demos, n_demo = None, 0
     if algo.name == "ddpgfd":
-        demos = TensorDictReplayBuffer(storage=LazyTensorStorage(int(cfg.buffer_size)))
+        demos = TensorDictReplayBuffer(storage=LazyTensorStorage(int(cfg.buffer_size), device=device))
         demos.extend(collect_demonstrations(env, int(algo.demo_episodes), int(cfg.buffer_size)))
         n_demo = max(1, round(float(algo.demo_ratio) * int(cfg.batch_size)))
         buffer = TensorDictReplayBuffer(
-            storage=LazyTensorStorage(int(cfg.buffer_size)), batch_size=int(cfg.batch_size) - n_demo
+            storage=LazyTensorStorage(int(cfg.buffer_size), device=device), batch_size=int(cfg.batch_size) - n_demo
         )
     rows: list[dict[str, float]] = []
     evals: list[dict[str, float]] = []
@@ -337,7 +341,7 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     )
     policy_clock = _Stopwatch(explore)
     logger = make_logger(cfg, out)
-    ret, track = torch.zeros(n), torch.zeros(n)
+    ret, track = torch.zeros(n, device=device), torch.zeros(n, device=device)
     out.mkdir(parents=True, exist_ok=True)
     (out / "resolved_config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     log_path, eval_path = out / "episodes.csv", out / "eval.csv"

@@ -32,7 +32,7 @@ def load_checkpoint(path: str | Path, algo_name: str | None, key: str = "resume"
     """A checkpoint written by :func:`uav_torchrl.train.train`; one ValueError naming ``key`` if it is
     unreadable, truncated or (``algo_name`` given) from another algorithm."""
     try:
-        state = torch.load(path, weights_only=False)
+        state = torch.load(path, weights_only=False, map_location="cpu")  # a GPU run's checkpoint loads anywhere
     except Exception as err:  # truncated, not a torch file, missing
         raise ValueError(f"{key}={str(path)!r}: corrupt or unreadable checkpoint ({err})") from err
     if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:

@@ -64,13 +64,15 @@ def prior_action(obs: torch.Tensor, num_windows: int, k_p: float, omega_max: flo
 
 
 @torch.no_grad()
-def _rollout(agent: TrainedAgent, env_config: EnvConfig, episodes: int, seed: int) -> dict[str, torch.Tensor]:
-    """One episode per world of the deterministic actor: states, actions, rewards, masks ([T, n, ...])."""
+def _rollout(
+    agent: TrainedAgent, env_config: EnvConfig, episodes: int, seed: int, device: str | torch.device = "cpu"
+) -> dict[str, torch.Tensor]:
+    """One episode per world of the deterministic actor: states, actions, rewards, masks ([T, n, ...], on the CPU)."""
     env_config = agent.env_config(env_config)
-    env = agent.wrap(UAVSearchTrackEnv(env_config, num_envs=episodes, seed=seed))
+    env = agent.wrap(UAVSearchTrackEnv(env_config, num_envs=episodes, seed=seed, device=device))
     policy = agent.policy(env_config)
     td = env.reset()
-    alive = torch.ones(episodes, dtype=torch.bool)
+    alive = torch.ones(episodes, dtype=torch.bool, device=env.device)
     keys = ("obs", "action", "reward", "alive", "terminated", "free", "heading")
     rec: dict[str, list[torch.Tensor]] = {k: [] for k in keys}
     for _ in range(env_config.max_steps):
@@ -89,7 +91,7 @@ def _rollout(agent: TrainedAgent, env_config: EnvConfig, episodes: int, seed: in
         td = nxt
         if not alive.any():
             break
-    return {k: torch.stack(v) for k, v in rec.items()}
+    return {k: torch.stack(v).cpu() for k, v in rec.items()}
 
 
 def held_out_diagnostics(
@@ -110,7 +112,8 @@ def held_out_diagnostics(
     with the return of the rewards times ``reward_scale`` (what the critic was trained on); the bias
     is reported back in reward units.
     """
-    rec = _rollout(agent, env_config, episodes, seed)
+    dev = next(critic.parameters()).device  # the rollout runs there; the records come back to the CPU
+    rec = _rollout(agent, env_config, episodes, seed, dev)
     steps = rec["alive"].shape[0]
     g = discounted_returns(rec["reward"] * reward_scale, rec["alive"], gamma)
     ended = rec["terminated"].any(0)  # worlds whose episode terminated: their returns are exact
@@ -120,7 +123,7 @@ def held_out_diagnostics(
     out = dict.fromkeys(DIAGNOSTIC_FIELDS, math.nan)
     if int(valid.sum()) >= 2:
         with torch.no_grad():
-            q = _q(critic, rec["obs"][valid], rec["action"][valid])
+            q = _q(critic, rec["obs"][valid].to(dev), rec["action"][valid].to(dev)).cpu()
         ret = g[valid]
         out["critic_corr"] = float(torch.corrcoef(torch.stack((q, ret)))[0, 1])
         out["critic_bias"] = float((q - ret).mean()) / reward_scale
@@ -139,6 +142,7 @@ def held_out_diagnostics(
     out["prior_saturated_share"] = float((raw0.abs() > omega_max).float().mean())
     bound = next((m for m in actor.modules() if isinstance(m, ActionBound)), None)
     if bound is not None:  # where the actor's gradient dQ/da * da/draw is zeroed by the bound
+        obs = obs.to(dev)
         with torch.no_grad():
             raw = bound.raw(obs)
         a = torch.maximum(torch.minimum(raw, bound.high), bound.low).requires_grad_(True)

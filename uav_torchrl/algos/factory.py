@@ -44,9 +44,10 @@ def make_env(
     num_envs: int,
     seed: int,
     predictor_fill: Transform | None = None,
+    device: str | torch.device = "cpu",
 ) -> TransformedEnv:
     """The batched env with the Sec 3.1 state extraction (after the Sec 3.3 GP fill, if given) appended."""
-    base = UAVSearchTrackEnv(env_config, num_envs=num_envs, seed=seed)
+    base = UAVSearchTrackEnv(env_config, num_envs=num_envs, seed=seed, device=device)
     return TransformedEnv(base, make_state_transforms(env_config, state, predictor_fill))
 
 

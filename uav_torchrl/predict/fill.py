@@ -142,7 +142,7 @@ class TargetPredictorFill(Transform):
         pos = mean_p + vel * tc[-1]
         plans, variances, var_acc = [], [], torch.zeros(len(worlds), device=x.device)
         for _ in range(math.ceil(self.m_max / m)):  # autoregressive beyond m steps
-            mean, var = self.predictor.predict(x.flatten(1))
+            mean, var = self.predictor.predict(x.flatten(1).cpu())  # the GP (small, float64) lives on the CPU
             mean, var = mean.to(x.device), var.to(x.device) + var_acc[:, None, None]
             p, pv = integrate(pos, vel, mean, var)
             plans.append(p)
