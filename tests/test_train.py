@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import os
 
 import pytest
 import torch
@@ -259,6 +260,25 @@ def test_multirun_sweep_with_the_joblib_launcher(tmp_path):
     ]
     out = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr
+    for job, alpha in ((0, 0.01), (1, 0.02)):
+        assert (tmp_path / str(job) / "episodes.csv").read_text().count("\n") == 2
+        assert f"alpha: {alpha}" in (tmp_path / str(job) / ".hydra" / "config.yaml").read_text()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "launcher", [["hydra/launcher=submitit_local", "hydra.launcher.timeout_min=10"], ["hydra/launcher=ray"]]
+)
+def test_multirun_sweep_on_the_cluster_launchers_run_locally(tmp_path, launcher):
+    """README's cluster commands, each launcher on this machine: submitit's local executor, a local Ray."""
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", "uav_torchrl.train", "--multirun", *launcher, f"hydra.sweep.dir={tmp_path}"]
+    cmd += ["algo=ddpg", "episodes=1", "env.alpha=0.01,0.02", "progress=false", *TINY]
+    env = dict(os.environ, RAY_ADDRESS="", OMP_NUM_THREADS="1")  # a fresh local Ray instance, not a cluster
+    out = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600, env=env)
+    assert out.returncode == 0, out.stderr[-3000:]
     for job, alpha in ((0, 0.01), (1, 0.02)):
         assert (tmp_path / str(job) / "episodes.csv").read_text().count("\n") == 2
         assert f"alpha: {alpha}" in (tmp_path / str(job) / ".hydra" / "config.yaml").read_text()
