@@ -356,3 +356,29 @@ def test_literal_numpy_reference_env_follows_the_same_formulas():
         assert abs(float(td["entropy"][0, 0]) - ref.entropy) < 1e-4
     # within 5 cells: float32 (env) and float64 (reference) positions differ at the FOV edge
     assert float(td["coverage"][0, 0]) == pytest.approx(ref.covered.mean(), abs=5 / 125**2)
+
+
+@pytest.mark.parametrize(
+    "action,match",
+    [
+        (torch.tensor([[float("nan")], [0.0]]), "non-finite"),
+        (torch.tensor([[0.0], [float("inf")]]), "non-finite"),
+        (torch.zeros(2, 2), r"shape \(2, 2\)"),
+        (torch.zeros(2), r"shape \(2,\)"),
+        (torch.zeros(2, 1, dtype=torch.bool), "dtype"),
+    ],
+)
+def test_bad_actions_get_one_error_naming_action(action, match):
+    env = UAVSearchTrackEnv(num_envs=2, seed=0)
+    td = env.reset()
+    td["action"] = action
+    with pytest.raises(ValueError, match=rf"^action.*{match}"):
+        env.step(td)
+
+
+def test_float64_and_out_of_range_actions_are_cast_and_clipped():
+    a, b = UAVSearchTrackEnv(num_envs=2, seed=0), UAVSearchTrackEnv(num_envs=2, seed=0)
+    ta, tb = a.reset(), b.reset()
+    ta["action"] = torch.tensor([[5.0], [-0.3]], dtype=torch.float64)  # 5 rad/step clips to omega_max = 1
+    tb["action"] = torch.tensor([[1.0], [-0.3]])
+    assert torch.equal(a.step(ta)["next", "uav_position"], b.step(tb)["next", "uav_position"])

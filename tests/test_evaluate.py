@@ -161,3 +161,12 @@ def test_evaluate_entry_point_rejects_bad_episodes(tmp_path):
     out = run_module("uav_torchrl.evaluate", "episodes=0", cwd=tmp_path)
     assert out.returncode != 0 and "episodes=0" in out.stderr
     assert not (tmp_path / "metrics.json").exists()
+
+
+@pytest.mark.parametrize("k_p", [float("nan"), -1.0, float("inf")])
+def test_bad_prior_gain_is_named(k_p):
+    from uav_torchrl.envs import EnvConfig
+    from uav_torchrl.evaluate import evaluate_policy
+
+    with pytest.raises(ValueError, match=r"^k_p="):
+        evaluate_policy("prior", EnvConfig(max_steps=5), episodes=1, k_p=k_p)

@@ -51,6 +51,8 @@ def evaluate_policy(
     state extraction and GP fill it was trained with.
     """
     episodes, batch_size = integer_at_least("episodes", episodes), integer_at_least("batch_size", batch_size)
+    if isinstance(k_p, bool) or not isinstance(k_p, int | float) or not math.isfinite(k_p) or k_p < 0:
+        raise ValueError(f"k_p={k_p!r}: must be a finite number >= 0")
     # a bad checkpoint or an unknown name fails before any work; a trained actor is stateless and
     # loaded once, the named baselines are built per batch (the random walk is seeded per batch)
     if checkpoint is not None:

@@ -178,6 +178,24 @@ class UAVSearchTrackEnv(EnvBase):
         self._generator.manual_seed(int(seed) % (2**63))
 
     # ------------------------------------------------------------------ helpers
+    def _checked_action(self, action: Any) -> torch.Tensor:
+        """The action as float32 [num_envs, action_dim] on the env's device; one ValueError naming ``action``
+        if it has another shape, is not a real number or is not finite. Finite out-of-range values are
+        clipped to the bounds (omega_max, accel_max), as the dynamics of Sec 2.1 are defined there."""
+        width = 2 if self.config.action_accel else 1
+        if not isinstance(action, torch.Tensor):
+            raise ValueError(f"action={action!r}: expected a tensor of shape [{self.num_envs}, {width}]")
+        if tuple(action.shape) != (self.num_envs, width):
+            raise ValueError(f"action: shape {tuple(action.shape)}, expected [{self.num_envs}, {width}]")
+        if action.dtype == torch.bool or action.is_complex():
+            raise ValueError(f"action: dtype {action.dtype}, expected real numbers (float32)")
+        action = action.detach().to(self.device, torch.float32)
+        bad = ~torch.isfinite(action)
+        if bool(bad.any()):
+            world = int(bad.any(dim=1).nonzero()[0, 0])
+            raise ValueError(f"action: non-finite value {action[world].tolist()} in world {world}")
+        return action
+
     @staticmethod
     def _search_blocks(m: int, block: int, dev: torch.device) -> tuple[torch.Tensor, torch.Tensor]:
         """Averaging matrix [B, M] of the blocks of ``block`` cells along one axis (the last may be
@@ -463,7 +481,7 @@ class UAVSearchTrackEnv(EnvBase):
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         cfg, dev, n, g = self.config, self.device, self.num_envs, self._generator
         old = self._state
-        action = tensordict.get("action").to(dev).detach()
+        action = self._checked_action(tensordict.get("action"))
         omega = action[:, 0].clamp(-cfg.omega_max, cfg.omega_max)
         theta = wrap_angle(old["uav_theta"] + omega * cfg.dt)  # theta_{t+1} = theta_t + omega dt
         v = old["uav_v"]
