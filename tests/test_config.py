@@ -89,3 +89,54 @@ def test_device_key_resolves_and_names_bad_values():
     if not torch.cuda.is_available():
         with pytest.raises(ValueError, match="CUDA is not available"):
             resolve_device("device", "cuda")
+
+
+def test_every_algo_yaml_key_has_a_check():
+    from uav_torchrl.algos.schema import ALGO_KEYS, validate_algo
+
+    root = Path(__file__).resolve().parent.parent / "conf" / "algo"
+    seen = set()
+    for path in sorted(root.glob("*.yaml")):
+        cfg = OmegaConf.to_container(OmegaConf.merge(OmegaConf.load(path), {"seed": 0}), resolve=True)
+        validate_algo(cfg)  # the shipped configs pass
+        seen |= set(cfg)
+    assert seen == set(ALGO_KEYS)  # and no check is for a key no config has
+
+
+@pytest.mark.parametrize(
+    "key,value",
+    [
+        ("gamma", 1.5),
+        ("gamma", 0.0),
+        ("tau", -0.1),
+        ("lr_actor", float("nan")),
+        ("extra_nodes", -1),
+        ("extra_nodes", 1.5),
+        ("critic_cells", [512, 0]),
+        ("betas", [0.9, 1.0]),
+        ("sigma_init", -1.0),
+        ("annealing_steps", 0),
+        ("reward_scale", 0.0),
+        ("critic_activation", "gelu"),
+        ("critic_layer_norm", "maybe"),
+        ("action_bound", "soft"),
+        ("loss", "sac"),
+        ("policy_delay", 0),
+        ("prior_weight", -1.0),
+        ("demo_ratio", 2.0),
+        ("demo_ratio", 1.0),
+        ("bc_weight", -1.0),
+        ("kan_impl", "fast"),
+        ("prior", ""),
+        ("no_such_key", 1),
+    ],
+)
+def test_bad_algo_values_are_named(key, value):
+    from uav_torchrl.algos.schema import validate_algo
+
+    base = OmegaConf.to_container(
+        OmegaConf.merge(OmegaConf.load(Path(__file__).resolve().parent.parent / "conf/algo/ddpgfd.yaml"), {"seed": 0}),
+        resolve=True,
+    )
+    with pytest.raises(ValueError, match=rf"^algo\.{key}="):
+        validate_algo({**base, "prior": "phi_g", "extra_nodes": 2, "kan_impl": "lean", key: value})

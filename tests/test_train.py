@@ -82,6 +82,13 @@ def cfg_for(**over):
         ("logger", "mlflow", "logger='mlflow'"),
         ("eval_every", -1, "eval_every=-1"),
         ("predict.w", 0, "predict.w=0"),
+        ("algo.gamma", 1.5, "algo.gamma=1.5"),
+        ("algo.extra_nodes", -1, "algo.extra_nodes=-1"),
+        ("use_predictor", "maybe", "use_predictor='maybe'"),
+        ("progress", "yes", "progress='yes'"),
+        ("seed", "abc", "seed='abc'"),
+        ("device", "tpu", "device='tpu'"),
+        ("adam", "sgd", "adam='sgd'"),
     ],
 )
 def test_bad_training_config_is_named(key, value, msg):

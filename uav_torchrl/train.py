@@ -46,12 +46,13 @@ from uav_torchrl.algos.factory import (
     make_algo_loss,
     sync_critic,
 )
+from uav_torchrl.algos.schema import validate_algo
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.experiments.stats import mean_ci
 from uav_torchrl.files import atomic_torch_save, atomic_write, pyplot, save_figure, strict_json
 from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor, predict_config
-from uav_torchrl.validation import integer_at_least, positive_number, resolve_device
+from uav_torchrl.validation import integer_at_least, resolve_device
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 LOG_FIELDS = (
@@ -95,6 +96,10 @@ def validate(cfg: DictConfig) -> None:
     """One ValueError naming the first bad training key."""
     check_algo(str(cfg.algo.name))
     resolve_device("device", cfg.get("device", "cpu"))
+    integer_at_least("seed", cfg.seed, minimum=0)
+    for key in ("use_predictor", "progress", "wandb_online"):
+        if not isinstance(cfg.get(key, False), bool):
+            raise ValueError(f"{key}={cfg.get(key)!r}: must be true or false")
     integer_at_least("episodes", cfg.episodes)
     integer_at_least("num_envs", cfg.num_envs)
     integer_at_least("frames_per_batch", cfg.frames_per_batch)
@@ -118,13 +123,7 @@ def validate(cfg: DictConfig) -> None:
         make_fill(make_predictor(p), AccelerationDataset(p["w"], p["m"], p["max_episodes"]), p)
     if cfg.batch_size > cfg.buffer_size:
         raise ValueError(f"batch_size={cfg.batch_size}: larger than buffer_size={cfg.buffer_size}")
-    for key in ("lr_actor", "lr_critic", "tau", "gamma"):
-        positive_number(f"algo.{key}", cfg.algo[key])
-    positive_number("algo.reward_scale", cfg.algo.get("reward_scale", 1.0))
-    integer_at_least("algo.policy_delay", cfg.algo.get("policy_delay", 1))
-    prior_weight = cfg.algo.get("prior_weight", 0.0)
-    if isinstance(prior_weight, bool) or not isinstance(prior_weight, int | float) or not 0 <= prior_weight < 1e6:
-        raise ValueError(f"algo.prior_weight={prior_weight!r}: must be a number >= 0")
+    validate_algo(OmegaConf.to_container(cfg.algo, resolve=True))
 
 
 def collect_demonstrations(env, episodes: int, max_frames: int) -> TensorDictBase:
