@@ -335,3 +335,13 @@ def test_evaluate_names_a_bad_checkpoint(tmp_path):
     (tmp_path / "x.pt").write_text("not a checkpoint")
     with pytest.raises(ValueError, match="checkpoint=.*corrupt"):
         evaluate_policy("prior", EnvConfig(), episodes=2, checkpoint=str(tmp_path / "x.pt"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("overrides,episodes", [(["env.max_steps=20", "frames_per_batch=50"], 1), (["num_envs=4"], 2)])
+def test_episodes_n_logs_exactly_n(tmp_path, overrides, episodes):
+    args = ["algo=ddpg", f"episodes={episodes}", *TINY, *overrides, "final_eval_episodes=0", "eval_every=0"]
+    out = run_module("uav_torchrl.train", *args, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    rows = (tmp_path / "episodes.csv").read_text().splitlines()[1:]
+    assert [r.split(",")[0] for r in rows] == [str(i + 1) for i in range(episodes)]

@@ -330,6 +330,8 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
         except (RuntimeError, KeyError, ValueError, TypeError) as err:
             raise ValueError(f"resume={path!r}: checkpoint does not fit this config ({err})") from err
         rows, evals, frames, updates = list(state["rows"]), list(state["evals"]), int(state["frames"]), state["updates"]
+        if len(rows) > int(cfg.episodes):
+            raise ValueError(f"episodes={cfg.episodes}: the checkpoint {path!r} already holds {len(rows)} episodes")
         torch.set_rng_state(state["rng"])
         env.base_env._generator.set_state(state["env_rng"])
         env.reset()  # resume at an episode boundary: unfinished episodes of the killed run are dropped
@@ -468,9 +470,13 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
         clock["update_s"] += time.perf_counter() - t1
         nxt = data["next"]
         for t in range(data.shape[1]):  # episode bookkeeping, one column of steps at a time
+            if len(rows) >= int(cfg.episodes):  # exactly `episodes` rows: later ends in this batch are dropped
+                break
             ret += nxt["reward"][:, t, 0]
             track += nxt["target_visible"][:, t, 0].float()
             for w in nxt["done"][:, t, 0].nonzero().squeeze(1).tolist():
+                if len(rows) >= int(cfg.episodes):
+                    break
                 row = {
                     "episode": len(rows) + 1,
                     "reward": float(ret[w]),
