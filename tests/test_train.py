@@ -345,3 +345,42 @@ def test_episodes_n_logs_exactly_n(tmp_path, overrides, episodes):
     assert out.returncode == 0, out.stderr
     rows = (tmp_path / "episodes.csv").read_text().splitlines()[1:]
     assert [r.split(",")[0] for r in rows] == [str(i + 1) for i in range(episodes)]
+
+
+@pytest.mark.parametrize("filled", [0, 7, 13])
+def test_checkpointed_buffer_holds_only_its_filled_part_and_resumes_exactly(filled):
+    from tensordict import TensorDict
+    from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+
+    from uav_torchrl.algos.checkpoint import buffer_state, load_buffer_state
+
+    def fresh():
+        return TensorDictReplayBuffer(storage=LazyTensorStorage(10), batch_size=4)
+
+    first = fresh()
+    if filled:
+        first.extend(TensorDict({"a": torch.arange(float(filled))}, [filled]))
+    state = buffer_state(first)
+    assert (state["data"] is None) if filled == 0 else len(state["data"]) == min(filled, 10)
+    second = fresh()
+    load_buffer_state(second, state)
+    more = TensorDict({"a": torch.tensor([100.0, 101.0])}, [2])
+    first.extend(more.clone())
+    second.extend(more.clone())  # the cursor was restored: the new frames land in the same slots
+    assert torch.equal(first[: len(first)]["a"], second[: len(second)]["a"])
+
+
+def test_stale_temp_files_are_removed_and_results_are_strict_json(tmp_path):
+    import json
+
+    import numpy as np
+
+    from uav_torchrl.files import remove_stale_temps, write_json
+
+    (tmp_path / "checkpoint.pt.tmp").write_bytes(b"")
+    (tmp_path / "keep.pt").write_bytes(b"x")
+    assert [p.name for p in remove_stale_temps(tmp_path)] == ["checkpoint.pt.tmp"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.pt"]
+    write_json(tmp_path / "m.json", {"a": float("nan"), "b": [np.float32("nan"), torch.tensor(2.0)], "c": 1})
+    text = (tmp_path / "m.json").read_text()
+    assert "NaN" not in text and json.loads(text) == {"a": None, "b": [None, 2.0], "c": 1}

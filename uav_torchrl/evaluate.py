@@ -7,7 +7,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -21,7 +20,7 @@ from uav_torchrl.algos import TrainedAgent, agent_from_checkpoint
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.experiments.episodes import EPISODE_METRICS, run_batch
 from uav_torchrl.experiments.stats import mean_ci, proportion_ci
-from uav_torchrl.files import atomic_write
+from uav_torchrl.files import atomic_write, write_json
 from uav_torchrl.policies import make_policy
 from uav_torchrl.validation import integer_at_least, resolve_device
 
@@ -104,7 +103,7 @@ def evaluate_policy(
 def write_results(out: Path, policy: str, config: dict[str, Any], summary: dict, data: dict[str, torch.Tensor]) -> None:
     """``metrics.json`` (config + summary) and ``episodes.csv`` (one row per episode) in ``out``."""
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write(out / "metrics.json", json.dumps({"policy": policy, "config": config, "metrics": summary}, indent=2))
+    write_json(out / "metrics.json", {"policy": policy, "config": config, "metrics": summary})
     rows = [",".join(["episode", *EPISODE_METRICS])]
     for i in range(len(data["reward"])):
         rows.append(",".join([str(i)] + [f"{float(data[k][i]):.6g}" for k in EPISODE_METRICS]))

@@ -3,6 +3,7 @@ matplotlib on the Agg backend; shared by training, evaluation, pictures and the 
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import tempfile
@@ -26,10 +27,28 @@ def atomic_write(path: Path, text: str) -> None:
 
 
 def atomic_torch_save(obj: Any, path: Path) -> None:
-    """``torch.save`` via ``<path>.tmp`` and a rename (checkpoints, networks)."""
+    """``torch.save`` via ``<path>.tmp`` and a rename (checkpoints, networks); a failed write removes its
+    temp file (a killed process leaves it: :func:`remove_stale_temps` clears it on the next run)."""
     tmp = path.with_name(path.name + ".tmp")
-    torch.save(obj, tmp)
+    try:
+        torch.save(obj, tmp)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     os.replace(tmp, path)
+
+
+def remove_stale_temps(folder: Path) -> list[Path]:
+    """Delete the temp files (``*.tmp``, ``*.tmp.png``) a killed writer left in ``folder``; returns them."""
+    stale = [p for p in folder.glob("*.tmp*") if p.is_file()] if folder.is_dir() else []
+    for p in stale:
+        p.unlink(missing_ok=True)
+    return stale
+
+
+def write_json(path: Path, obj: Any) -> None:
+    """Strict JSON (NaN -> null, numpy/torch scalars -> numbers), written atomically."""
+    atomic_write(path, json.dumps(strict_json(obj), indent=2, allow_nan=False))
 
 
 def pyplot():
@@ -53,7 +72,10 @@ def save_figure(fig: Any, path: Path, dpi: float | str = 110) -> Path:
 
 
 def strict_json(value: Any) -> Any:
-    """``value`` with every NaN float replaced by None, recursively (strict JSON has no NaN)."""
+    """``value`` with every NaN float replaced by None, recursively (strict JSON has no NaN); numpy and
+    0-d torch scalars become Python numbers first."""
+    if hasattr(value, "item") and getattr(value, "ndim", 0) == 0 and not isinstance(value, str | bytes):
+        value = value.item()
     if isinstance(value, dict):
         return {k: strict_json(v) for k, v in value.items()}
     if isinstance(value, list | tuple):

@@ -5,7 +5,6 @@ Run ``python -m uav_torchrl.rollout`` (Hydra: ``env.size=200 num_envs=64 policy=
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 from typing import Any
@@ -16,6 +15,7 @@ from tensordict.nn import TensorDictModuleBase
 
 from uav_torchrl.envs import UAVSearchTrackEnv
 from uav_torchrl.experiments.episodes import run_batch
+from uav_torchrl.files import write_json
 from uav_torchrl.policies import make_policy
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
@@ -50,7 +50,7 @@ def main(cfg: DictConfig) -> dict[str, Any]:
     print(f"policy={cfg.policy} size={env.config.size} worlds={cfg.num_envs}")
     for key, val in metrics.items():
         print(f"  {key:16s} {val:12.3f}")
-    (out / "metrics.json").write_text(json.dumps({"config": OmegaConf.to_container(cfg), "metrics": metrics}, indent=2))
+    write_json(out / "metrics.json", {"config": OmegaConf.to_container(cfg), "metrics": metrics})
     print(f"wrote {out}/metrics.json" + (" and episode_0.png" if cfg.picture else ""))
     return metrics
 

@@ -35,7 +35,7 @@ from uav_torchrl.algos import (
     make_exploration,
     save_checkpoint,
 )
-from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT
+from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT, buffer_state, load_buffer_state
 from uav_torchrl.algos.diagnostics import DIAGNOSTIC_FIELDS, held_out_diagnostics
 from uav_torchrl.algos.factory import (
     OBS,
@@ -50,7 +50,7 @@ from uav_torchrl.algos.schema import validate_algo
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.experiments.stats import mean_ci
-from uav_torchrl.files import atomic_torch_save, atomic_write, pyplot, save_figure, strict_json
+from uav_torchrl.files import atomic_torch_save, pyplot, remove_stale_temps, save_figure, write_json
 from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor, predict_config
 from uav_torchrl.validation import integer_at_least, resolve_device
 
@@ -317,9 +317,9 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
             loss.load_state_dict(state["loss"])
             opt_actor.load_state_dict(state["opt_actor"])
             opt_critic.load_state_dict(state["opt_critic"])
-            buffer.load_state_dict(state["buffer"])
+            load_buffer_state(buffer, state["buffer"])
             if demos is not None:
-                demos.load_state_dict(state["demos"])
+                load_buffer_state(demos, state["demos"])
             explore[1].load_state_dict(state["noise"])
             if fill is not None:
                 fill.predictor.load_state_dict(state["predictor"])
@@ -344,6 +344,7 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     logger = make_logger(cfg, out)
     ret, track = torch.zeros(n, device=device), torch.zeros(n, device=device)
     out.mkdir(parents=True, exist_ok=True)
+    remove_stale_temps(out)  # a run killed mid-write (e.g. of checkpoint.pt) left its temp file here
     (out / "resolved_config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     log_path, eval_path = out / "episodes.csv", out / "eval.csv"
     with open(log_path, "w", newline="") as f:  # rewritten from the (resumed) log: never half a row
@@ -381,8 +382,8 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
                 "loss": loss.state_dict(),
                 "opt_actor": opt_actor.state_dict(),
                 "opt_critic": opt_critic.state_dict(),
-                "buffer": buffer.state_dict(),
-                "demos": demos.state_dict() if demos is not None else None,
+                "buffer": buffer_state(buffer),
+                "demos": buffer_state(demos) if demos is not None else None,
                 "noise": explore[1].state_dict(),
                 "predictor": fill.predictor.state_dict() if fill is not None else None,
                 "gp_data": fill.dataset.state_dict() if fill is not None else None,
@@ -520,13 +521,13 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
         "frames": frames,
         "updates": updates,
     }
-    atomic_write(out / "timing.json", json.dumps(timing, indent=2))
+    write_json(out / "timing.json", timing)
     plot_training(rows, out / "training.png", str(algo.name))
     if int(cfg.final_eval_episodes):  # the same (final) GP predictor behind both: only the actor differs
         gp = fill.predictor.state_dict() if fill is not None else None
         agents = [TrainedAgent(a, config["state"], config["predict"], gp) for a in (start_actor, actor)]
         result = compare_to_start(*agents, env_config, int(cfg.final_eval_episodes), int(cfg.eval_suite_seed))
-        atomic_write(out / "before_after.json", json.dumps(strict_json(result), indent=2, allow_nan=False))
+        write_json(out / "before_after.json", result)
     return rows
 
 

@@ -42,6 +42,30 @@ def load_checkpoint(path: str | Path, algo_name: str | None, key: str = "resume"
     return state
 
 
+def buffer_state(buffer) -> dict[str, Any]:
+    """A replay buffer's filled part (storage order), its write cursor and sampler state: what an exact
+    resume needs, without the unused (uninitialised) capacity ``state_dict()`` would also store."""
+    sd = buffer.state_dict()
+    n = len(buffer)
+    return {
+        "compact": True,
+        "data": buffer[:n].clone() if n else None,
+        "writer": sd["_writer"],
+        "sampler": sd["_sampler"],
+    }
+
+
+def load_buffer_state(buffer, state: Mapping[str, Any]) -> None:
+    """Refill a fresh buffer from :func:`buffer_state` (or from a full ``state_dict()`` of older checkpoints)."""
+    if not state.get("compact"):
+        buffer.load_state_dict(state)
+        return
+    if state["data"] is not None:
+        buffer.extend(state["data"])  # slots 0 .. n-1 in the saved order
+    buffer._writer.load_state_dict(dict(state["writer"]))  # the cursor where the next frame goes (it may wrap)
+    buffer._sampler.load_state_dict(dict(state["sampler"]))
+
+
 def _first_difference(prefix: str, saved: Any, now: Any) -> tuple[str, Any, Any] | None:
     if isinstance(saved, Mapping) and isinstance(now, Mapping):
         for k in sorted(set(saved) | set(now), key=str):

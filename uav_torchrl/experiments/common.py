@@ -7,14 +7,13 @@ they are drawn from (CSV / JSON) and ``summary.json`` (numbers, paper reference,
 
 from __future__ import annotations
 
-import json
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from uav_torchrl.files import atomic_write, pyplot, save_figure  # noqa: F401 (the experiments use them)
+from uav_torchrl.files import atomic_write, pyplot, save_figure, write_json  # noqa: F401 (the experiments use them)
 
 CONF = Path(__file__).resolve().parent.parent.parent / "conf"
 SUMMARY = "summary.json"
@@ -81,7 +80,7 @@ def write_summary(
         "verdict": verdict,
         "config": OmegaConf.to_container(cfg, resolve=True),
     }
-    atomic_write(out / SUMMARY, json.dumps(summary, indent=2, default=float))
+    write_json(out / SUMMARY, summary)
     return summary
 
 

@@ -12,7 +12,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -25,7 +24,7 @@ from torchrl.envs import TransformedEnv
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.experiments.common import write_summary
-from uav_torchrl.files import atomic_write, pyplot, save_figure
+from uav_torchrl.files import atomic_write, pyplot, save_figure, write_json
 from uav_torchrl.predict import AccelerationDataset, GPAccelerationPredictor
 from uav_torchrl.predict.factory import make_fill, make_predictor, predict_config
 
@@ -231,9 +230,7 @@ def run_table2(cfg: DictConfig, out: Path) -> list[dict[str, Any]]:
         if s == max(sizes):
             plot_figure5(res["plans"], out / "figure5.png")
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write(
-        out / "table2.json", json.dumps({"config": OmegaConf.to_container(cfg, resolve=True), "rows": rows}, indent=2)
-    )
+    write_json(out / "table2.json", {"config": OmegaConf.to_container(cfg, resolve=True), "rows": rows})
     lines = [
         "| samples | success rate | success, occlusion <= m_max | mean error (cells) | paper success | paper error |",
         "| ---: | ---: | ---: | ---: | ---: | ---: |",
