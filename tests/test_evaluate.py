@@ -170,3 +170,19 @@ def test_bad_prior_gain_is_named(k_p):
 
     with pytest.raises(ValueError, match=r"^k_p="):
         evaluate_policy("prior", EnvConfig(max_steps=5), episodes=1, k_p=k_p)
+
+
+@pytest.mark.parametrize("policy", ["prior", "random_walk"])
+def test_suite_worlds_do_not_depend_on_batch_size_or_suite_length(policy):
+    from uav_torchrl.envs import EnvConfig
+    from uav_torchrl.evaluate import evaluate_policy
+
+    cfg = EnvConfig(max_steps=60, sigma_g=0.05)
+    runs = {bs: evaluate_policy(policy, cfg, episodes=6, batch_size=bs, suite_seed=7)[1] for bs in (6, 4, 1)}
+    short = evaluate_policy(policy, cfg, episodes=3, batch_size=2, suite_seed=7)[1]
+    for key in ("reward", "coverage", "tracking_steps", "collision", "length"):
+        torch.testing.assert_close(runs[6][key], runs[4][key], equal_nan=True)
+        torch.testing.assert_close(runs[6][key], runs[1][key], equal_nan=True)
+        torch.testing.assert_close(runs[6][key][:3], short[key], equal_nan=True)  # a prefix is the smaller suite
+    other = evaluate_policy(policy, cfg, episodes=6, batch_size=6, suite_seed=8)[1]
+    assert not torch.equal(runs[6]["reward"], other["reward"])  # and the suite seed does change the worlds

@@ -27,6 +27,11 @@ from uav_torchrl.validation import integer_at_least, resolve_device
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 
 
+def suite_world_seed(suite_seed: int, world: int) -> int:
+    """The seed of world ``world`` of suite ``suite_seed``: the world depends on these two numbers only."""
+    return int(suite_seed) * 1_000_003 + int(world)
+
+
 def evaluate_policy(
     policy_name: str,
     env_config: EnvConfig,
@@ -44,9 +49,10 @@ def evaluate_policy(
 ) -> tuple[dict[str, dict[str, float]], dict[str, torch.Tensor]]:
     """Run ``episodes`` episodes of ``policy_name``; returns (summary with 95% CIs, per-episode metrics).
 
-    The suite is batch ``b`` of ``batch_size`` worlds seeded ``suite_seed + b``: maps, starts and target
-    paths depend only on the seed (the env draws its random numbers in a fixed order), so policies
-    are compared on the same worlds. A trained ``agent`` (or the one in ``checkpoint``) runs behind the
+    World i of the suite has its own random stream seeded ``suite_world_seed(suite_seed, i)`` (map, start,
+    target path, sensing noise, the random walk's turns): the suite is the same for any ``batch_size``, and
+    the first k worlds of a larger suite are the k-world suite, so policies are compared on the same worlds.
+    A trained ``agent`` (or the one in ``checkpoint``) runs behind the
     state extraction and GP fill it was trained with.
     """
     episodes, batch_size = integer_at_least("episodes", episodes), integer_at_least("batch_size", batch_size)
@@ -70,10 +76,14 @@ def evaluate_policy(
     bar = tqdm(total=batches * env_config.max_steps, disable=not progress, desc=f"evaluate {policy_name}")
     for b in range(batches):
         n = min(batch_size, episodes - b * batch_size)
-        env = UAVSearchTrackEnv(env_config, num_envs=n, seed=suite_seed + b, device=device)
+        seeds = [suite_world_seed(suite_seed, b * batch_size + j) for j in range(n)]
+        env = UAVSearchTrackEnv(env_config, num_envs=n, seed=suite_seed + b, device=device, world_seeds=seeds)
         if agent is not None:
             env = agent.wrap(env)
-        policy = trained if trained is not None else make_policy(policy_name, env_config, k_p=k_p, seed=suite_seed + b)
+        if trained is not None:
+            policy = trained
+        else:
+            policy = make_policy(policy_name, env_config, k_p=k_p, seed=suite_seed + b, world_seeds=seeds)
         m = run_batch(
             env,
             policy,

@@ -10,7 +10,9 @@ from uav_torchrl.envs import EnvConfig
 POLICIES = ("prior", "cpp", "random_walk", "straight")
 
 
-def make_policy(name: str, env_config: EnvConfig, k_p: float = 10.0, seed: int = 0) -> TensorDictModuleBase:
+def make_policy(
+    name: str, env_config: EnvConfig, k_p: float = 10.0, seed: int = 0, world_seeds: list[int] | None = None
+) -> TensorDictModuleBase:
     """``prior`` (omega = phi_g - k_p phi_o), ``cpp`` (coverage path planner), ``random_walk``,
     ``straight`` (omega = 0)."""
     dim = 2 if env_config.action_accel else 1
@@ -21,5 +23,5 @@ def make_policy(name: str, env_config: EnvConfig, k_p: float = 10.0, seed: int =
     if name == "cpp":
         return CoveragePathPlanner(env_config)
     if name == "random_walk":
-        return RandomWalk(env_config, seed=seed)
+        return RandomWalk(env_config, seed=seed, world_seeds=world_seeds)
     raise ValueError(f"policy={name!r}: unknown policy, expected one of {POLICIES}")

@@ -160,12 +160,15 @@ class RandomWalk(_SearchPolicy):
         seed: int = 0,
         track_target: bool = False,
         avoid_range: float | None = None,
+        world_seeds: list[int] | None = None,
         **kw: float,
     ) -> None:
         # reacts late by default (2.5 v ahead), as a blind straight-flight walker would
         super().__init__(env_config, avoid_range=avoid_range or 2.5 * env_config.uav_speed, **kw)
         self.track_target = track_target
         self._generator = torch.Generator().manual_seed(int(seed))
+        # one generator per world (evaluation suites): a world's turns do not depend on its batch
+        self._world_gens = [torch.Generator().manual_seed(int(x)) for x in world_seeds] if world_seeds else None
         self._turn: torch.Tensor | None = None
 
     def forward(self, td: TensorDictBase) -> TensorDictBase:
@@ -176,7 +179,11 @@ class RandomWalk(_SearchPolicy):
         self._turn[start] = 0.0
         ahead, phi_o = _obstacle_ahead(td, self.avoid_range)
         new_turn = ahead & (self._turn == 0)
-        mag = (math.pi / 2 + torch.rand(n, generator=self._generator) * (math.pi / 2)).to(dev)
+        if self._world_gens is not None and len(self._world_gens) == n:
+            u = torch.cat([torch.rand(1, generator=g) for g in self._world_gens])
+        else:
+            u = torch.rand(n, generator=self._generator)
+        mag = (math.pi / 2 + u * (math.pi / 2)).to(dev)
         away = torch.where(phi_o >= 0, -1.0, 1.0)  # turn away from the side the obstacle is on
         self._turn = torch.where(new_turn, mag * away, self._turn)
         omega = self._turn.clamp(-self.omega_max, self.omega_max)

@@ -8,7 +8,7 @@ written through flat indices with no bounds checks, and a step costs O(num_envs 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -69,6 +69,7 @@ class UAVSearchTrackEnv(EnvBase):
         num_envs: int = 1,
         device: str | torch.device = "cpu",
         seed: int | None = None,
+        world_seeds: Sequence[int] | None = None,
         **overrides: Any,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
@@ -81,6 +82,15 @@ class UAVSearchTrackEnv(EnvBase):
         if seed is None:
             seed = int(torch.empty((), dtype=torch.int64).random_().item())
         self._generator.manual_seed(int(seed) % (2**63))
+        self._base_generator = self._generator
+        # one generator per world (evaluation suites): world i's map, start and every later draw depend on
+        # world_seeds[i] alone, not on which or how many worlds are stepped beside it
+        self._world_gens: list[torch.Generator] | None = None
+        if world_seeds is not None:
+            seeds = list(world_seeds)
+            if len(seeds) != n or not all(isinstance(x, int) and not isinstance(x, bool) for x in seeds):
+                raise ValueError(f"world_seeds: expected {n} integers (one per world), got {seeds!r}")
+            self._world_gens = [torch.Generator(device=dev).manual_seed(x % (2**63)) for x in seeds]
 
         m, p = cfg.size, cfg.pad
         self._m, self._p, self._side = m, p, m + 2 * p
@@ -176,6 +186,24 @@ class UAVSearchTrackEnv(EnvBase):
         if seed is None:
             seed = int(torch.empty((), dtype=torch.int64).random_().item())
         self._generator.manual_seed(int(seed) % (2**63))
+
+    # ------------------------------------------------------------------ random draws
+    def _draw(self, fn: Any, shape: tuple[int, ...], worlds: torch.Tensor | None) -> torch.Tensor:
+        """``fn(shape, generator)`` for the worlds ``worlds`` (None: all), from the shared generator, or
+        world by world from their own generators when the env has ``world_seeds``."""
+        if self._world_gens is None:
+            return fn(shape, self._generator)
+        gens = self._world_gens if worlds is None else [self._world_gens[i] for i in worlds.tolist()]
+        return torch.cat([fn((1, *shape[1:]), g) for g in gens])
+
+    def _uniform(self, shape: tuple[int, ...], worlds: torch.Tensor | None = None) -> torch.Tensor:
+        return self._draw(lambda sh, g: torch.rand(sh, generator=g, device=self.device), shape, worlds)
+
+    def _normal(self, shape: tuple[int, ...], worlds: torch.Tensor | None = None) -> torch.Tensor:
+        return self._draw(lambda sh, g: torch.randn(sh, generator=g, device=self.device), shape, worlds)
+
+    def _integers(self, low: int, high: int, shape: tuple[int, ...]) -> torch.Tensor:
+        return self._draw(lambda sh, g: torch.randint(low, high, sh, generator=g, device=self.device), shape, None)
 
     # ------------------------------------------------------------------ helpers
     def _checked_action(self, action: Any) -> torch.Tensor:
@@ -315,7 +343,19 @@ class UAVSearchTrackEnv(EnvBase):
         )
 
     def _new_worlds(self, idx: torch.Tensor) -> None:
-        """Draw new maps, start states and sensing for the worlds ``idx`` (partial reset)."""
+        """Draw new maps, start states and sensing for the worlds ``idx`` (partial reset); with
+        ``world_seeds``, world by world from each world's own generator."""
+        if self._world_gens is None:
+            self._new_worlds_drawn(idx)
+            return
+        try:
+            for i in idx.tolist():
+                self._generator = self._world_gens[i]
+                self._new_worlds_drawn(torch.tensor([i], device=self.device))
+        finally:
+            self._generator = self._base_generator
+
+    def _new_worlds_drawn(self, idx: torch.Tensor) -> None:
         cfg, g, dev, m, p, k = self.config, self._generator, self.device, self._m, self._p, len(idx)
         obstacle, occlusion = self._layout(k)
         cells = torch.full((k, self._side, self._side), _OBSTACLE | _COVERED, dtype=torch.uint8, device=dev)
@@ -345,12 +385,14 @@ class UAVSearchTrackEnv(EnvBase):
         sense = self._sense(st, idx, update_density=False)
         st["visible"][idx] = sense["target_visible"].squeeze(-1)
         self._state = st
-        if self._last is None:  # construction: every world was just laid out
-            self._last = sense
+        if self._last is None:  # construction: allocate, then fill world by world or all at once
+            self._last = {
+                k: torch.zeros((self.num_envs, *v.shape[1:]), dtype=v.dtype, device=v.device) for k, v in sense.items()
+            }
         else:
             self._last = {key: val.clone() for key, val in self._last.items()}
-            for key, val in sense.items():
-                self._last[key][idx] = val
+        for key, val in sense.items():
+            self._last[key][idx] = val
 
     # ------------------------------------------------------------------ sensing
     def _sense(
@@ -411,7 +453,7 @@ class UAVSearchTrackEnv(EnvBase):
         occluded = self._occlusion.view(-1)[self._flat(world.squeeze(1), tcell[:, 0], tcell[:, 1])]
         tvis = (tgt_d2 <= self._r2) & ~occluded
 
-        noise = torch.randn((n, 4), generator=self._generator, device=dev)
+        noise = self._normal((n, 4), None if idx is None else idx)
         r = float(cfg.fov_radius)
         rho_g = (tgt_d2.sqrt() + cfg.sigma_g * noise[:, 0]).clamp(min=0.0)
         phi_g = wrap_angle(torch.atan2(rel[:, 1], rel[:, 0]) - theta + cfg.sigma_g * noise[:, 1])
@@ -479,7 +521,7 @@ class UAVSearchTrackEnv(EnvBase):
         return self._output(self._state, self._last, None, false, false.clone())
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        cfg, dev, n, g = self.config, self.device, self.num_envs, self._generator
+        cfg, dev, n = self.config, self.device, self.num_envs
         old = self._state
         action = self._checked_action(tensordict.get("action"))
         omega = action[:, 0].clamp(-cfg.omega_max, cfg.omega_max)
@@ -496,8 +538,8 @@ class UAVSearchTrackEnv(EnvBase):
         ctrl = old["tgt_ctrl"]
         n_ctrl = len(self._controls)
         if n_ctrl > 1:
-            switch = torch.rand(n, generator=g, device=dev) >= cfg.target_p_l
-            jump = torch.randint(1, n_ctrl, (n,), generator=g, device=dev)
+            switch = self._uniform((n,)) >= cfg.target_p_l
+            jump = self._integers(1, n_ctrl, (n,))
             ctrl = torch.where(switch, torch.remainder(ctrl + jump, n_ctrl), ctrl)
         a_g, w_g = self._controls[ctrl, 0], self._controls[ctrl, 1]
         v_g = (old["tgt_v"] + a_g * cfg.dt).clamp(0.0, 2 * cfg.target_speed)
@@ -512,7 +554,7 @@ class UAVSearchTrackEnv(EnvBase):
         failed = ~free.any(dim=1) | self._path_blocked(self._worlds, old["tgt_pos"], tgt_pos, self._tgt_sub)
         # failed avoidance: the move is discarded and a new heading drawn (the target never enters Z)
         tgt_pos = torch.where(failed[:, None], old["tgt_pos"], tgt_pos)
-        redraw = (torch.rand(n, generator=g, device=dev) * 2 - 1) * math.pi
+        redraw = (self._uniform((n,)) * 2 - 1) * math.pi
         tgt_theta = wrap_angle(torch.where(failed, redraw, tgt_theta))
 
         step = old["step"] + 1
