@@ -128,6 +128,10 @@ def test_two_episode_training_run(tmp_path, algo):
 
 
 TINY = ["env.max_steps=30", "warmup_frames=32", "batch_size=16", "frames_per_batch=10", "checkpoint_every=1"]
+#: TINY in worlds where no episode can end early (no obstacles, starts 70 cells inside a 200 map, 20 steps of
+#: at most 3 cells): every episode ends on a collection-batch boundary, where resume is exact
+EXACT = [*TINY, "env.max_steps=20", "env.size=200", "env.num_obstacles=0", "env.start_clearance=70"]
+EXACT += ["eval_every=2", "eval_episodes=2", "final_eval_episodes=0"]
 
 
 @pytest.mark.slow
@@ -140,10 +144,10 @@ def test_sigkill_then_resume_finishes_the_episodes(tmp_path):
 
     from uav_torchrl.algos import load_checkpoint
 
-    first, second = tmp_path / "first", tmp_path / "second"
-    first.mkdir()
-    second.mkdir()
-    cmd = [sys.executable, "-m", "uav_torchrl.train", "algo=ddpg", "episodes=6", *TINY, f"hydra.run.dir={first}"]
+    first, second, whole = tmp_path / "first", tmp_path / "second", tmp_path / "whole"
+    for d in (first, second, whole):
+        d.mkdir()
+    cmd = [sys.executable, "-m", "uav_torchrl.train", "algo=ddpg", "episodes=6", *EXACT, f"hydra.run.dir={first}"]
     proc = subprocess.Popen(
         cmd, cwd=first, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=dict(os.environ, MPLBACKEND="Agg")
     )
@@ -162,11 +166,17 @@ def test_sigkill_then_resume_finishes_the_episodes(tmp_path):
         proc.wait()
     done = len(load_checkpoint(ckpt, "ddpg")["rows"])  # intact after the kill
     assert 2 <= done < 6
-    out = run_module("uav_torchrl.train", "algo=ddpg", "episodes=6", *TINY, f"resume={ckpt}", cwd=second)
+    out = run_module("uav_torchrl.train", "algo=ddpg", "episodes=6", *EXACT, f"resume={ckpt}", cwd=second)
     assert out.returncode == 0, out.stderr
     rows = (second / "episodes.csv").read_text().splitlines()[1:]
     assert len(rows) == 6
     assert [int(r.split(",")[0]) for r in rows] == [1, 2, 3, 4, 5, 6]
+    # the same per-episode log as a run never killed (episodes end on collection-batch boundaries here)
+    assert run_module("uav_torchrl.train", "algo=ddpg", "episodes=6", *EXACT, cwd=whole).returncode == 0
+    header = (whole / "episodes.csv").read_text().splitlines()[0].split(",")
+    keep = [i for i, k in enumerate(header) if k != "env_steps_per_s"]  # wall-clock speed differs, nothing else
+    uninterrupted = [[r.split(",")[i] for i in keep] for r in (whole / "episodes.csv").read_text().splitlines()[1:]]
+    assert [[r.split(",")[i] for i in keep] for r in rows] == uninterrupted
     final = load_checkpoint(second / "checkpoint.pt", "ddpg")
     assert len(final["rows"]) == 6
     assert final["gp_data"]["w"] == 20 and "x" in final["predictor"]  # the GP state travels with it

@@ -308,7 +308,7 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
         )
     rows: list[dict[str, float]] = []
     evals: list[dict[str, float]] = []
-    frames, updates = 0, 0
+    frames, updates, update_carry = 0, 0, 0.0
     if cfg.get("resume"):  # networks, targets, optimisers, buffers, GP data, noise, RNG states, logs
         path = str(cfg.resume)
         state = load_checkpoint(path, str(algo.name))
@@ -332,14 +332,17 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
         rows, evals, frames, updates = list(state["rows"]), list(state["evals"]), int(state["frames"]), state["updates"]
         if len(rows) > int(cfg.episodes):
             raise ValueError(f"episodes={cfg.episodes}: the checkpoint {path!r} already holds {len(rows)} episodes")
-        torch.set_rng_state(state["rng"])
-        env.base_env._generator.set_state(state["env_rng"])
-        env.reset()  # resume at an episode boundary: unfinished episodes of the killed run are dropped
-        if fill is not None:  # set after that reset: it commits the worlds' open episodes to the dataset
-            fill.dataset, fill._since_fit = gp_data, gp_since_fit
+        # the env generator as it was before the reset that drew the worlds in play at the checkpoint: the
+        # collector's first reset below draws them again (unfinished episodes of the killed run restart)
+        env.base_env._generator.set_state(state.get("env_rng_before_reset", state["env_rng"]))
+        update_carry = float(state.get("update_carry", 0.0))
     collector = Collector(
         env, explore, frames_per_batch=int(cfg.frames_per_batch), total_frames=-1, auto_register_policy_transforms=False
     )
+    if cfg.get("resume"):  # after the collector's construction: its reset commits (empty) GP episodes and
+        torch.set_rng_state(state["rng"])  # its policy probe draws exploration noise from the global RNG
+        if fill is not None:
+            fill.dataset, fill._since_fit = gp_data, gp_since_fit
     policy_clock = _Stopwatch(explore)
     logger = make_logger(cfg, out)
     ret, track = torch.zeros(n, device=device), torch.zeros(n, device=device)
@@ -365,7 +368,7 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     actor_from = int(cfg.warmup_frames) + int(algo.get("actor_delay_frames", 0))
     reward_scale = float(algo.get("reward_scale", 1.0))
     anchor_weight = float(algo.get("prior_weight", 0.0))
-    diag_sum, diag_n, update_carry = dict.fromkeys(UPDATE_DIAGNOSTICS, 0.0), 0, 0.0
+    diag_sum, diag_n = dict.fromkeys(UPDATE_DIAGNOSTICS, 0.0), 0
 
     def checkpoint() -> None:
         save_checkpoint(
@@ -390,6 +393,8 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
                 "gp_since_fit": fill._since_fit if fill is not None else 0,
                 "rng": torch.get_rng_state(),
                 "env_rng": env.base_env._generator.get_state(),
+                "env_rng_before_reset": env.base_env.rng_before_reset,
+                "update_carry": update_carry,
             },
         )
 

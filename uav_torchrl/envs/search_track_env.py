@@ -83,6 +83,7 @@ class UAVSearchTrackEnv(EnvBase):
             seed = int(torch.empty((), dtype=torch.int64).random_().item())
         self._generator.manual_seed(int(seed) % (2**63))
         self._base_generator = self._generator
+        self.rng_before_reset = self._generator.get_state()  # updated by every reset that draws worlds
         # one generator per world (evaluation suites): world i's map, start and every later draw depend on
         # world_seeds[i] alone, not on which or how many worlds are stepped beside it
         self._world_gens: list[torch.Generator] | None = None
@@ -515,6 +516,7 @@ class UAVSearchTrackEnv(EnvBase):
         else:
             idx = mask.reshape(n, -1).any(dim=1).nonzero().squeeze(1)
         if len(idx):
+            self.rng_before_reset = self._generator.get_state()  # training checkpoints replay this reset
             self._new_worlds(idx)
         false = torch.zeros((n, 1), dtype=torch.bool, device=dev)
         assert self._last is not None
