@@ -140,3 +140,48 @@ def test_bad_algo_values_are_named(key, value):
     )
     with pytest.raises(ValueError, match=rf"^algo\.{key}="):
         validate_algo({**base, "prior": "phi_g", "extra_nodes": 2, "kan_impl": "lean", key: value})
+
+
+def _compose(name: str, **over):
+    from hydra import compose, initialize_config_dir
+
+    conf = Path(__file__).resolve().parent.parent / "conf"
+    with initialize_config_dir(config_dir=str(conf), version_base=None):
+        cfg = compose(config_name=name)
+    for k, v in over.items():
+        OmegaConf.update(cfg, k, v, force_add=True)
+    return cfg
+
+
+@pytest.mark.parametrize(
+    "key,value",
+    [
+        ("policy", "dance"),
+        ("episodes", 0),
+        ("batch_size", -1),
+        ("suite_seed", "x"),
+        ("relocalise_window", 0),
+        ("k_p", float("nan")),
+        ("pictures", -1),
+        ("progress", "maybe"),
+        ("device", "tpu"),
+        ("env.size", -5),
+        ("checkpoint", 3),
+    ],
+)
+def test_bad_evaluate_keys_are_named(key, value):
+    from uav_torchrl.evaluate import validate
+
+    with pytest.raises(ValueError, match=rf"^{key}="):
+        validate(_compose("evaluate", **{key: value}))
+
+
+@pytest.mark.parametrize(
+    "key,value", [("num_envs", 0), ("seed", -1), ("policy", "fly"), ("k_p", -1.0), ("picture", "no")]
+)
+def test_bad_rollout_keys_are_named(key, value):
+    from uav_torchrl.rollout import ROLLOUT_KEYS
+    from uav_torchrl.validation import check_keys
+
+    with pytest.raises(ValueError, match=rf"^{key}="):
+        check_keys(_compose("rollout", **{key: value}), ROLLOUT_KEYS)

@@ -21,8 +21,8 @@ from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.experiments.episodes import EPISODE_METRICS, run_batch
 from uav_torchrl.experiments.stats import mean_ci, proportion_ci
 from uav_torchrl.files import atomic_write, write_json
-from uav_torchrl.policies import make_policy
-from uav_torchrl.validation import integer_at_least, resolve_device
+from uav_torchrl.policies import POLICIES, make_policy
+from uav_torchrl.validation import boolean, check_keys, choice, integer, integer_at_least, number, resolve_device, text
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 
@@ -128,9 +128,36 @@ def format_table(policy: str, summary: dict[str, dict[str, float]]) -> str:
     return "\n".join(lines)
 
 
+def nullable_text(key: str, value: Any) -> None:
+    if value is not None and (not isinstance(value, str) or not value):
+        raise ValueError(f"{key}={value!r}: must be a path or null")
+
+
+#: the run keys of conf/evaluate.yaml (env.* keys are EnvConfig's) and their checks
+EVALUATE_KEYS = {
+    "policy": choice(*POLICIES),
+    "checkpoint": nullable_text,
+    "episodes": integer(1),
+    "batch_size": integer(1),
+    "suite_seed": integer(0),
+    "relocalise_window": integer(1),
+    "k_p": number(0),
+    "pictures": integer(0),
+    "progress": boolean,
+}
+
+
+def validate(cfg: DictConfig) -> None:
+    """One ValueError naming the first bad key, before any work (an unknown env key included)."""
+    check_keys(cfg, EVALUATE_KEYS if not cfg.get("checkpoint") else {**EVALUATE_KEYS, "policy": text})
+    resolve_device("device", cfg.get("device", "cpu"))
+    EnvConfig.from_any(cfg.env)
+
+
 @hydra.main(version_base=None, config_path=CONF_DIR, config_name="evaluate")
 def main(cfg: DictConfig) -> dict[str, Any]:
     """Hydra entry point (see module docstring)."""
+    validate(cfg)
     out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
     env_config = EnvConfig.from_any(cfg.env)
     name = "checkpoint" if cfg.get("checkpoint") else str(cfg.policy)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -40,3 +41,74 @@ def resolve_device(key: str, value: Any) -> torch.device:
     if device.type == "cuda" and not torch.cuda.is_available():
         raise ValueError(f"{key}={value!r}: CUDA is not available on this machine (device=auto falls back to cpu)")
     return device
+
+
+# ---------------------------------------------------------------- table-driven checks (one per key)
+Check = Callable[[str, Any], None]
+
+
+def _fail(key: str, value: Any, why: str) -> None:
+    raise ValueError(f"{key}={value!r}: {why}")
+
+
+def number(lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False, hi_open: bool = False) -> Check:
+    """A finite real in the interval (``lo_open``/``hi_open`` exclude the ends)."""
+    left, right = "(" if lo_open else "[", ")" if hi_open else "]"
+
+    def check(key: str, v: Any) -> None:
+        ok = not isinstance(v, bool) and isinstance(v, int | float) and math.isfinite(v)
+        ok = ok and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+        if not ok:
+            _fail(key, v, f"must be a number in {left}{lo:g}, {hi:g}{right}")
+
+    return check
+
+
+def integer(minimum: int = 0) -> Check:
+    def check(key: str, v: Any) -> None:
+        if isinstance(v, bool) or not isinstance(v, int) or v < minimum:
+            _fail(key, v, f"must be an integer >= {minimum}")
+
+    return check
+
+
+def boolean(key: str, v: Any) -> None:
+    if not isinstance(v, bool):
+        _fail(key, v, "must be true or false")
+
+
+def choice(*options: str) -> Check:
+    def check(key: str, v: Any) -> None:
+        if v not in options:
+            _fail(key, v, f"expected one of {list(options)}")
+
+    return check
+
+
+def cells(key: str, v: Any) -> None:
+    if (
+        not isinstance(v, list | tuple)
+        or not v
+        or not all(isinstance(c, int) and not isinstance(c, bool) and c > 0 for c in v)
+    ):
+        _fail(key, v, "must be a non-empty list of positive layer widths")
+
+
+def betas(key: str, v: Any) -> None:
+    if not isinstance(v, list | tuple) or len(v) != 2:
+        _fail(key, v, "must be a pair [beta1, beta2]")
+    for b in v:
+        if isinstance(b, bool) or not isinstance(b, int | float) or not 0 <= b < 1:
+            _fail(key, v, "Adam betas must lie in [0, 1)")
+
+
+def text(key: str, v: Any) -> None:
+    if not isinstance(v, str) or not v.strip():
+        _fail(key, v, "must be a non-empty string")
+
+
+def check_keys(cfg: Mapping[str, Any], table: Mapping[str, Check], prefix: str = "") -> None:
+    """Run ``table[key]`` on every ``key`` of the table that ``cfg`` holds (entry points' run keys)."""
+    for key, check in table.items():
+        if key in cfg:
+            check(f"{prefix}{key}", cfg[key])
