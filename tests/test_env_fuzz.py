@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 
-STEPS, EXAMPLES = 64, 110
+STEPS, EXAMPLES = 64, 125
 
 
 @st.composite
@@ -53,8 +53,9 @@ def check_invariants(env: UAVSearchTrackEnv, nxt) -> None:
     live = ~nxt["terminated"][:, 0]
     pos = nxt["uav_position"][live]
     assert ((pos >= -0.5) & (pos <= m - 0.5)).all(), "a live UAV left the map"
-    worlds = torch.arange(env.num_envs)
-    assert not env._blocked(worlds, nxt["target_position"]).any(), "a target stands on an obstacle cell"
+    kept = ~nxt["done"][:, 0]  # worlds that ended were reset already: their cells are a new map's
+    worlds = torch.arange(env.num_envs)[kept]
+    assert not env._blocked(worlds, nxt["target_position"][kept]).any(), "a target stands on an obstacle cell"
     terms = nxt["reward_terms"]
     total = terms["search"] + terms["tracking"] + terms["loss"] + terms["collision"]
     torch.testing.assert_close(nxt["reward"], total)
