@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 from typing import Any
@@ -63,7 +64,8 @@ def evaluate_policy(
     if checkpoint is not None:
         agent = agent_from_checkpoint(checkpoint, env_config)
     if device is None:  # a trained agent runs where its actor is (training's own device); baselines on the CPU
-        device = next(agent.actor.parameters()).device if agent is not None else "cpu"
+        tensors = itertools.chain(agent.actor.parameters(), agent.actor.buffers()) if agent is not None else iter(())
+        device = next((t.device for t in tensors), torch.device("cpu"))
     elif agent is not None:
         agent.actor.to(device)
     if agent is not None:  # the trained agent's own search-cue keys (its state needs them)

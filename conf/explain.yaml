@@ -1,0 +1,11 @@
+# Read a trained KAN actor back as a formula: python -m uav_torchrl.explain checkpoint=PATH
+defaults:
+  - env: default
+  - _self_
+checkpoint: null        # a training checkpoint.pt of a kbddpg or kan_ddpg run
+episodes: 100           # fixed-suite worlds on which the actor and its formula are both flown
+suite_seed: 1000        # the suite (uav_torchrl.evaluate's default)
+fit_worlds: 16          # worlds whose states fit the edges; as many more check the agreement
+hydra:
+  run:
+    dir: outputs/explain/${now:%Y-%m-%d_%H-%M-%S}
