@@ -9,7 +9,7 @@ from conftest import empty_env
 
 from uav_torchrl.baselines import CoveragePathPlanner, RandomWalk, coverage_waypoints
 from uav_torchrl.envs import UAVSearchTrackEnv
-from uav_torchrl.experiments.episodes import run_batch
+from uav_torchrl.episodes import run_batch
 
 
 def test_waypoints_sweep_every_sub_region_inside_the_map():

@@ -11,10 +11,10 @@ from conftest import run_module
 from tensordict import TensorDict
 
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
+from uav_torchrl.episodes import run_batch
 from uav_torchrl.evaluate import evaluate_policy, write_results
-from uav_torchrl.experiments.episodes import run_batch
-from uav_torchrl.experiments.stats import mean_ci, proportion_ci
 from uav_torchrl.policies import make_policy
+from uav_torchrl.stats import mean_ci, proportion_ci
 
 
 def test_wilson_interval_by_hand():

@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from uav_torchrl.experiments.report import EXPERIMENTS, build_report
-from uav_torchrl.experiments.stats import t_ci
+from uav_torchrl.stats import t_ci
 
 QUICK = {  # module -> experiment folder (each run writes <root>/<folder>/quick/run/)
     "uav_torchrl.experiments.prediction": "table2_prediction",

@@ -19,10 +19,10 @@ from tqdm import tqdm
 
 from uav_torchrl.algos import TrainedAgent, agent_from_checkpoint
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
-from uav_torchrl.experiments.episodes import EPISODE_METRICS, run_batch
-from uav_torchrl.experiments.stats import mean_ci, proportion_ci
+from uav_torchrl.episodes import EPISODE_METRICS, run_batch
 from uav_torchrl.files import atomic_write, write_json
 from uav_torchrl.policies import POLICIES, make_policy
+from uav_torchrl.stats import mean_ci, proportion_ci
 from uav_torchrl.validation import boolean, check_keys, choice, integer, integer_at_least, number, resolve_device, text
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")

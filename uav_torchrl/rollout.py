@@ -14,7 +14,7 @@ from omegaconf import DictConfig, OmegaConf
 from tensordict.nn import TensorDictModuleBase
 
 from uav_torchrl.envs import UAVSearchTrackEnv
-from uav_torchrl.experiments.episodes import run_batch
+from uav_torchrl.episodes import run_batch
 from uav_torchrl.files import write_json
 from uav_torchrl.policies import POLICIES, make_policy
 from uav_torchrl.validation import boolean, check_keys, choice, integer, number

@@ -49,9 +49,9 @@ from uav_torchrl.algos.factory import (
 from uav_torchrl.algos.schema import validate_algo
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
-from uav_torchrl.experiments.stats import mean_ci
 from uav_torchrl.files import atomic_torch_save, pyplot, remove_stale_temps, save_figure, write_json
 from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor, predict_config
+from uav_torchrl.stats import mean_ci
 from uav_torchrl.validation import integer_at_least, resolve_device
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")

@@ -23,6 +23,7 @@ from .fov import COVERED as _COVERED
 from .fov import OBSTACLE as _OBSTACLE
 from .fov import FovKernel
 from .geometry import place_separated_centres, random_star_polygons, rasterise_polygons
+from .raster import render_world
 
 REWARD_TERMS = ("search", "tracking", "loss", "collision")
 _START_CANDIDATES = 16  # candidate start positions drawn per world and round
@@ -661,8 +662,6 @@ class UAVSearchTrackEnv(EnvBase):
         )
 
     def render(self, world: int = 0, scale: int = 4) -> np.ndarray:
-        """RGB image [M*scale, M*scale, 3] (uint8, y up) of one world: see ``uav_torchrl.viz``."""
-        from uav_torchrl.viz.episode import render_world
-
+        """RGB image [M*scale, M*scale, 3] (uint8, y up) of one world (``uav_torchrl.envs.raster``)."""
         uav, tgt = self.tracks(world)
         return render_world(self.world_maps(world), uav, tgt, float(self.config.fov_radius), scale)

@@ -28,7 +28,7 @@ from uav_torchrl.experiments.common import (
     write_csv,
     write_summary,
 )
-from uav_torchrl.experiments.stats import t_ci
+from uav_torchrl.stats import t_ci
 
 NAME = "fig11_12_training"
 METRICS = ("reward", "collision", "tracking_steps")

@@ -31,7 +31,7 @@ from uav_torchrl.experiments.common import (
     write_csv,
     write_summary,
 )
-from uav_torchrl.experiments.stats import mean_ci
+from uav_torchrl.stats import mean_ci
 
 NAME = "fig7_alpha"
 PAPER = (

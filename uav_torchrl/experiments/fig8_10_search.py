@@ -26,7 +26,7 @@ from uav_torchrl.experiments.common import (
     write_csv,
     write_summary,
 )
-from uav_torchrl.experiments.stats import proportion_ci
+from uav_torchrl.stats import proportion_ci
 
 NAME = "fig8_10_search"
 COMPARED = {"trained": "ours (trained KbDDPG)", "cpp": "coverage path planning", "random_walk": "random walk"}

@@ -18,8 +18,8 @@ from typing import Any
 import torch
 import yaml
 
-from uav_torchrl.experiments.stats import t_ci
 from uav_torchrl.files import atomic_write, strict_json
+from uav_torchrl.stats import t_ci
 
 METRICS = ("tracking_steps", "search_success", "coverage", "collision")
 
