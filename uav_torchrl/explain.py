@@ -85,8 +85,12 @@ def formula_of(model, names: list[str], digits: int = 3) -> sympy.Expr:
     """The fully symbolic pykan model's output as one sympy expression over the state's entry names."""
     with contextlib.redirect_stdout(io.StringIO()):
         expr = model.symbolic_formula(var=names)[0][0]
-    expr = sympy.nsimplify(sympy.expand(expr), tolerance=10 ** (-digits), rational=False)
-    return expr.xreplace({f: sympy.Float(round(float(f), digits)) for f in expr.atoms(sympy.Float)})
+    expr = sympy.expand(expr)
+    expr = expr.xreplace({f: sympy.Float(round(float(f), digits), digits + 2) for f in expr.atoms(sympy.Float)})
+    # integer-valued coefficients (the prior's 1 and -10) print as integers, 0 terms vanish
+    return sympy.expand(
+        expr.xreplace({f: sympy.Integer(int(f)) for f in expr.atoms(sympy.Float) if float(f).is_integer()})
+    )
 
 
 class FormulaPolicy(nn.Module):
