@@ -11,6 +11,8 @@ suite_seed: 1000        # seeds the suite: every policy sees the same maps, star
 relocalise_window: 20   # a loss counts as re-localised if the target is seen again within this many steps
 k_p: 10.0               # prior policy's avoidance coefficient (Table 1)
 pictures: 3             # episode pictures of the first worlds
+video: 0                # episode videos of the first this many worlds (needs the video extra)
+video_format: mp4       # mp4 (imageio-ffmpeg) | gif (Pillow)
 progress: true          # tqdm progress bar
 device: cpu             # cpu | cuda | cuda:N | auto (CUDA when present): env and actor run there
 hydra:

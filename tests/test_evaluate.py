@@ -186,3 +186,24 @@ def test_suite_worlds_do_not_depend_on_batch_size_or_suite_length(policy):
         torch.testing.assert_close(runs[6][key][:3], short[key], equal_nan=True)  # a prefix is the smaller suite
     other = evaluate_policy(policy, cfg, episodes=6, batch_size=6, suite_seed=8)[1]
     assert not torch.equal(runs[6]["reward"], other["reward"])  # and the suite seed does change the worlds
+
+
+@pytest.mark.parametrize("fmt", ["mp4", "gif"])
+def test_evaluate_writes_videos_that_read_back(tmp_path, fmt):
+    import imageio.v2 as imageio
+
+    from uav_torchrl.envs import EnvConfig
+    from uav_torchrl.evaluate import evaluate_policy
+    from uav_torchrl.viz.video import BAR
+
+    cfg = EnvConfig(max_steps=30)
+    _, data = evaluate_policy("cpp", cfg, episodes=3, picture_dir=tmp_path, videos=2, video_format=fmt)
+    assert sorted(p.name for p in tmp_path.glob(f"*.{fmt}")) == [f"episode_0.{fmt}", f"episode_1.{fmt}"]
+    for w in range(2):
+        frames = imageio.mimread(tmp_path / f"episode_{w}.{fmt}", memtest=False)
+        assert len(frames) == int(data["length"][w]) + 1  # the reset frame and one per step
+        h, width = frames[0].shape[:2]
+        side, bar = cfg.size * 3, BAR * 3  # scale 3; MP4 pads to 16-pixel blocks
+        assert (h, width) == (
+            (side + bar, side) if fmt == "gif" else (-(-(side + bar) // 16) * 16, -(-side // 16) * 16)
+        )

@@ -10,7 +10,7 @@ from tensordict import TensorDictBase
 from torchrl.envs import EnvBase
 
 from uav_torchrl.validation import integer_at_least
-from uav_torchrl.viz import save_episode_picture
+from uav_torchrl.viz import save_episode_picture, video
 
 #: per-episode metrics returned by :func:`run_batch` (all [num_envs] tensors)
 EPISODE_METRICS = (
@@ -34,6 +34,9 @@ def run_batch(
     picture_dir: Path | None = None,
     pictures: int = 0,
     on_step: Callable[[], None] | None = None,
+    video_dir: Path | None = None,
+    videos: int = 0,
+    video_format: str = "mp4",
 ) -> dict[str, torch.Tensor]:
     """Reset ``env`` and run every world until its episode ends (finished worlds are masked out).
 
@@ -42,12 +45,17 @@ def run_batch(
     NaN if never; 0 if seen at reset), ``tracking_steps`` (steps with the target visible), ``losses``
     (visible -> not visible events) and ``relocalised`` (losses followed by a new sighting within
     ``relocalise_window`` steps; a loss too close to the episode end to tell is not counted).
-    Pictures of the first ``pictures`` worlds go to ``picture_dir/episode_<w>.png``.
+    Pictures of the first ``pictures`` worlds go to ``picture_dir/episode_<w>.png``, videos of the first
+    ``videos`` worlds (one frame per step, from the env's state: :mod:`uav_torchrl.viz.video`) to
+    ``video_dir/episode_<w>.<video_format>``.
     """
     integer_at_least("relocalise_window", relocalise_window)
     n, t_max = env.num_envs, env.config.max_steps
     td = env.reset()
     alive = torch.ones(n, dtype=torch.bool)
+    filmed = range(min(videos, n)) if video_dir is not None else range(0)
+    fill = _predictor_fill(env)
+    frames: dict[int, list] = {w: [video.frame(env, w, fill)] for w in filmed}
     vis = td["target_visible"][:, 0].cpu()
     out = {k: torch.zeros(n) for k in EPISODE_METRICS}
     out["first_detection"] = torch.where(vis, 0.0, float("nan"))
@@ -77,6 +85,9 @@ def run_batch(
             for w in range(min(pictures, n)):
                 if bool(alive[w] & done[w]):
                     save_episode_picture(env, Path(picture_dir) / f"episode_{w}.png", w)
+        for w in filmed:
+            if bool(alive[w]):  # the frame after this step (the last one shows how the episode ended)
+                frames[w].append(video.frame(env, w, fill))
         # losses still open when the episode ends cannot be judged: drop them from the count
         out["losses"] -= (alive & done & (since_loss >= 0)).float()
         alive &= ~done
@@ -87,4 +98,15 @@ def run_batch(
         if not alive.any():
             break
     out["search_success"] = (~out["first_detection"].isnan()).float()
+    for w in filmed:
+        video.write_video(frames[w], Path(video_dir) / f"episode_{w}.{video_format}")
     return out
+
+
+def _predictor_fill(env: EnvBase):
+    """The GP fill transform of a (transformed) env, or None: the videos show its mode and prediction."""
+    from uav_torchrl.predict.fill import TargetPredictorFill
+
+    transform = getattr(env, "transform", None)
+    parts = list(transform) if hasattr(transform, "__iter__") else [transform]
+    return next((t for t in parts if isinstance(t, TargetPredictorFill)), None)

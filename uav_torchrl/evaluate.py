@@ -24,6 +24,7 @@ from uav_torchrl.files import atomic_write, write_json
 from uav_torchrl.policies import POLICIES, make_policy
 from uav_torchrl.stats import mean_ci, proportion_ci
 from uav_torchrl.validation import boolean, check_keys, choice, integer, integer_at_least, number, resolve_device, text
+from uav_torchrl.viz.video import FORMATS as VIDEO_FORMATS
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 
@@ -47,6 +48,8 @@ def evaluate_policy(
     checkpoint: str | None = None,
     agent: TrainedAgent | None = None,
     device: str | torch.device | None = None,
+    videos: int = 0,
+    video_format: str = "mp4",
 ) -> tuple[dict[str, dict[str, float]], dict[str, torch.Tensor]]:
     """Run ``episodes`` episodes of ``policy_name``; returns (summary with 95% CIs, per-episode metrics).
 
@@ -93,6 +96,9 @@ def evaluate_policy(
             picture_dir if b == 0 else None,
             pictures,
             on_step=lambda: bar.update(1),
+            video_dir=picture_dir if b == 0 and videos else None,
+            videos=videos,
+            video_format=video_format,
         )
         bar.update((b + 1) * env_config.max_steps - bar.n)  # batches may end before T
         for k, v in m.items():
@@ -146,6 +152,8 @@ EVALUATE_KEYS = {
     "k_p": number(0),
     "pictures": integer(0),
     "progress": boolean,
+    "video": integer(0),
+    "video_format": choice(*VIDEO_FORMATS),
 }
 
 
@@ -176,6 +184,8 @@ def main(cfg: DictConfig) -> dict[str, Any]:
         progress=bool(cfg.progress),
         checkpoint=cfg.get("checkpoint"),
         device=resolve_device("device", cfg.get("device", "cpu")),
+        videos=int(cfg.get("video", 0)),
+        video_format=str(cfg.get("video_format", "mp4")),
     )
     write_results(out, name, OmegaConf.to_container(cfg, resolve=True), summary, data)
     print(format_table(name, summary))
