@@ -13,6 +13,7 @@ import csv
 import json
 import math
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -271,8 +272,45 @@ class _Stopwatch:
         self.seconds += time.perf_counter() - self._t
 
 
-def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
-    """Run the configured training (Algorithm 1); returns the per-episode log rows."""
+@dataclass
+class Run:
+    """Everything one training run builds and carries between collection batches (see :func:`train`)."""
+
+    cfg: DictConfig
+    out: Path
+    env_config: EnvConfig
+    config: dict[str, Any]  # the algo/env/state/predict sections a checkpoint must match
+    fill: Any  # the GP fill transform (Sec 3.3) or None
+    env: Any
+    actor: torch.nn.Module
+    critic: torch.nn.Module
+    start_actor: torch.nn.Module  # the policy training starts from (KbDDPG: the prior)
+    loss: Any
+    updater: Any
+    explore: Any
+    opt_actor: torch.optim.Optimizer
+    opt_critic: torch.optim.Optimizer
+    buffer: Any
+    demos: Any = None
+    n_demo: int = 0
+    rows: list[dict[str, float]] = field(default_factory=list)
+    evals: list[dict[str, float]] = field(default_factory=list)
+    frames: int = 0
+    updates: int = 0
+    update_carry: float = 0.0
+    losses: dict[str, float] = field(default_factory=lambda: {"loss_value": math.nan, "loss_actor": math.nan})
+    diag_sum: dict[str, float] = field(default_factory=lambda: dict.fromkeys(UPDATE_DIAGNOSTICS, 0.0))
+    diag_n: int = 0
+    clock: dict[str, float] = field(default_factory=lambda: {"collect_s": 0.0, "update_s": 0.0, "eval_s": 0.0})
+    logger: Any = None
+
+    @property
+    def algo(self) -> DictConfig:
+        return self.cfg.algo
+
+
+def build_run(cfg: DictConfig, out: Path) -> Run:
+    """Env (with the GP fill and state transforms), actor, critic, loss, optimisers and replay buffers."""
     validate(cfg)
     algo = cfg.algo
     torch.manual_seed(int(cfg.seed))
@@ -283,13 +321,11 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     if config["predict"] is not None:  # Sec 3.3: GP fill, refitted between episodes on the data so far
         p = config["predict"]
         fill = make_fill(make_predictor(p, int(cfg.seed)), AccelerationDataset(p["w"], p["m"], p["max_episodes"]), p)
-    n = int(cfg.num_envs)
     device = resolve_device("device", cfg.get("device", "cpu"))
-    env = make_env(env_config, config["state"], n, int(cfg.seed), fill, device=device)
+    env = make_env(env_config, config["state"], int(cfg.num_envs), int(cfg.seed), fill, device=device)
     actor, critic = make_actor(algo, env).to(device), make_critic(algo, env).to(device)
-    start_actor = copy.deepcopy(actor)  # the policy training starts from (KbDDPG: the prior), for the end
+    start_actor = copy.deepcopy(actor)
     loss, updater = make_algo_loss(actor, critic, algo)
-    policy_delay = int(algo.get("policy_delay", 1))
     explore = make_exploration(actor, env, algo)
     betas = tuple(float(b) for b in algo.betas)
     adam = str(cfg.get("adam", "fused"))
@@ -306,234 +342,274 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
         buffer = TensorDictReplayBuffer(
             storage=LazyTensorStorage(int(cfg.buffer_size), device=device), batch_size=int(cfg.batch_size) - n_demo
         )
-    rows: list[dict[str, float]] = []
-    evals: list[dict[str, float]] = []
-    frames, updates, update_carry = 0, 0, 0.0
-    if cfg.get("resume"):  # networks, targets, optimisers, buffers, GP data, noise, RNG states, logs
-        path = str(cfg.resume)
-        state = load_checkpoint(path, str(algo.name))
-        check_same_config(state, config, path)
-        try:
-            loss.load_state_dict(state["loss"])
-            opt_actor.load_state_dict(state["opt_actor"])
-            opt_critic.load_state_dict(state["opt_critic"])
-            load_buffer_state(buffer, state["buffer"])
-            if demos is not None:
-                load_buffer_state(demos, state["demos"])
-            explore[1].load_state_dict(state["noise"])
-            if fill is not None:
-                fill.predictor.load_state_dict(state["predictor"])
-                gp_data, gp_since_fit = (
-                    AccelerationDataset.from_state_dict(state["gp_data"]),
-                    int(state["gp_since_fit"]),
-                )
-        except (RuntimeError, KeyError, ValueError, TypeError) as err:
-            raise ValueError(f"resume={path!r}: checkpoint does not fit this config ({err})") from err
-        rows, evals, frames, updates = list(state["rows"]), list(state["evals"]), int(state["frames"]), state["updates"]
-        if len(rows) > int(cfg.episodes):
-            raise ValueError(f"episodes={cfg.episodes}: the checkpoint {path!r} already holds {len(rows)} episodes")
-        # the env generator as it was before the reset that drew the worlds in play at the checkpoint: the
-        # collector's first reset below draws them again (unfinished episodes of the killed run restart)
-        env.base_env._generator.set_state(state.get("env_rng_before_reset", state["env_rng"]))
-        update_carry = float(state.get("update_carry", 0.0))
-    collector = Collector(
-        env, explore, frames_per_batch=int(cfg.frames_per_batch), total_frames=-1, auto_register_policy_transforms=False
+    return Run(
+        cfg, out, env_config, config, fill, env, actor, critic, start_actor, loss, updater, explore,
+        opt_actor, opt_critic, buffer, demos, n_demo,
+    )  # fmt: skip
+
+
+def restore(run: Run, path: str) -> dict[str, Any]:
+    """Load a checkpoint into ``run`` (networks, targets, optimisers, buffers, noise, GP, logs, counters);
+    returns it: the global RNG and the GP data are set after the collector exists (:func:`train`)."""
+    state = load_checkpoint(path, str(run.algo.name))
+    check_same_config(state, run.config, path)
+    try:
+        run.loss.load_state_dict(state["loss"])
+        run.opt_actor.load_state_dict(state["opt_actor"])
+        run.opt_critic.load_state_dict(state["opt_critic"])
+        load_buffer_state(run.buffer, state["buffer"])
+        if run.demos is not None:
+            load_buffer_state(run.demos, state["demos"])
+        run.explore[1].load_state_dict(state["noise"])
+        if run.fill is not None:
+            run.fill.predictor.load_state_dict(state["predictor"])
+            state["gp_dataset"] = AccelerationDataset.from_state_dict(state["gp_data"])
+    except (RuntimeError, KeyError, ValueError, TypeError) as err:
+        raise ValueError(f"resume={path!r}: checkpoint does not fit this config ({err})") from err
+    run.rows, run.evals = list(state["rows"]), list(state["evals"])
+    run.frames, run.updates = int(state["frames"]), state["updates"]
+    if len(run.rows) > int(run.cfg.episodes):
+        raise ValueError(f"episodes={run.cfg.episodes}: the checkpoint {path!r} already holds {len(run.rows)} episodes")
+    # the env generator as it was before the reset that drew the worlds in play at the checkpoint: the
+    # collector's first reset draws them again (unfinished episodes of the killed run restart)
+    run.env.base_env._generator.set_state(state.get("env_rng_before_reset", state["env_rng"]))
+    run.update_carry = float(state.get("update_carry", 0.0))
+    return state
+
+
+def save_run(run: Run) -> None:
+    """``checkpoint.pt``: everything :func:`restore` reads, written atomically."""
+    fill, env = run.fill, run.env
+    save_checkpoint(
+        run.out / "checkpoint.pt",
+        {
+            "format": CHECKPOINT_FORMAT,
+            "algo": str(run.algo.name),
+            "config": run.config,
+            "rows": run.rows,
+            "evals": run.evals,
+            "frames": run.frames,
+            "updates": run.updates,
+            "actor": run.actor.state_dict(),
+            "loss": run.loss.state_dict(),
+            "opt_actor": run.opt_actor.state_dict(),
+            "opt_critic": run.opt_critic.state_dict(),
+            "buffer": buffer_state(run.buffer),
+            "demos": buffer_state(run.demos) if run.demos is not None else None,
+            "noise": run.explore[1].state_dict(),
+            "predictor": fill.predictor.state_dict() if fill is not None else None,
+            "gp_data": fill.dataset.state_dict() if fill is not None else None,
+            "gp_since_fit": fill._since_fit if fill is not None else 0,
+            "rng": torch.get_rng_state(),
+            "env_rng": env.base_env._generator.get_state(),
+            "env_rng_before_reset": env.base_env.rng_before_reset,
+            "update_carry": run.update_carry,
+        },
     )
-    if cfg.get("resume"):  # after the collector's construction: its reset commits (empty) GP episodes and
-        torch.set_rng_state(state["rng"])  # its policy probe draws exploration noise from the global RNG
-        if fill is not None:
-            fill.dataset, fill._since_fit = gp_data, gp_since_fit
-    policy_clock = _Stopwatch(explore)
-    logger = make_logger(cfg, out)
-    ret, track = torch.zeros(n, device=device), torch.zeros(n, device=device)
+
+
+EVAL_CSV_FIELDS = (
+    "episode",
+    *(f"{k}{s}" for k in EVAL_FIELDS for s in ("", "_ci_low", "_ci_high")),
+    *DIAGNOSTIC_FIELDS,
+)
+
+
+def start_logs(run: Run) -> None:
+    """episodes.csv and eval.csv rewritten from the (resumed) logs, the resolved config, the TorchRL logger."""
+    out = run.out
     out.mkdir(parents=True, exist_ok=True)
     remove_stale_temps(out)  # a run killed mid-write (e.g. of checkpoint.pt) left its temp file here
-    (out / "resolved_config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
-    log_path, eval_path = out / "episodes.csv", out / "eval.csv"
-    with open(log_path, "w", newline="") as f:  # rewritten from the (resumed) log: never half a row
-        writer = csv.writer(f)
-        writer.writerow(LOG_FIELDS)
-        writer.writerows([r.get(k, math.nan) for k in LOG_FIELDS] for r in rows)
-    eval_fields = (
-        "episode",
-        *(f"{k}{s}" for k in EVAL_FIELDS for s in ("", "_ci_low", "_ci_high")),
-        *DIAGNOSTIC_FIELDS,
+    (out / "resolved_config.yaml").write_text(OmegaConf.to_yaml(run.cfg, resolve=True))
+    for name, fields, rows in (("episodes.csv", LOG_FIELDS, run.rows), ("eval.csv", EVAL_CSV_FIELDS, run.evals)):
+        with open(out / name, "w", newline="") as f:  # never half a row
+            writer = csv.writer(f)
+            writer.writerow(fields)
+            writer.writerows([r.get(k, math.nan) for k in fields] for r in rows)
+    run.logger = make_logger(run.cfg, out)
+
+
+def evaluate_now(run: Run) -> None:
+    """Fixed evaluation suite (uav_torchrl.evaluate) and the held-out diagnostics on the current actor."""
+    from uav_torchrl.evaluate import evaluate_policy
+
+    t0 = time.perf_counter()
+    cfg, fill, logger, step = run.cfg, run.fill, run.logger, len(run.rows)
+    gp = fill.predictor.state_dict() if fill is not None else None
+    agent = TrainedAgent(run.actor, run.config["state"], run.config["predict"], gp)
+    summary, _ = evaluate_policy(
+        "trained", run.env_config, int(cfg.eval_episodes), suite_seed=int(cfg.eval_suite_seed), agent=agent
     )
-    with open(eval_path, "w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(eval_fields)
-        writer.writerows([r.get(k, math.nan) for k in eval_fields] for r in evals)
-    start, losses = time.perf_counter(), {"loss_value": math.nan, "loss_actor": math.nan}
-    clock = {"collect_s": 0.0, "update_s": 0.0, "eval_s": 0.0}
-    actor_from = int(cfg.warmup_frames) + int(algo.get("actor_delay_frames", 0))
-    reward_scale = float(algo.get("reward_scale", 1.0))
-    anchor_weight = float(algo.get("prior_weight", 0.0))
-    diag_sum, diag_n = dict.fromkeys(UPDATE_DIAGNOSTICS, 0.0), 0
-
-    def checkpoint() -> None:
-        save_checkpoint(
-            out / "checkpoint.pt",
-            {
-                "format": CHECKPOINT_FORMAT,
-                "algo": str(algo.name),
-                "config": config,
-                "rows": rows,
-                "evals": evals,
-                "frames": frames,
-                "updates": updates,
-                "actor": actor.state_dict(),
-                "loss": loss.state_dict(),
-                "opt_actor": opt_actor.state_dict(),
-                "opt_critic": opt_critic.state_dict(),
-                "buffer": buffer_state(buffer),
-                "demos": buffer_state(demos) if demos is not None else None,
-                "noise": explore[1].state_dict(),
-                "predictor": fill.predictor.state_dict() if fill is not None else None,
-                "gp_data": fill.dataset.state_dict() if fill is not None else None,
-                "gp_since_fit": fill._since_fit if fill is not None else 0,
-                "rng": torch.get_rng_state(),
-                "env_rng": env.base_env._generator.get_state(),
-                "env_rng_before_reset": env.base_env.rng_before_reset,
-                "update_carry": update_carry,
-            },
-        )
-
-    def evaluate_now() -> None:
-        """Fixed evaluation suite (uav_torchrl.evaluate) on the current deterministic actor."""
-        from uav_torchrl.evaluate import evaluate_policy
-
-        t0 = time.perf_counter()
-        agent = TrainedAgent(
-            actor, config["state"], config["predict"], fill.predictor.state_dict() if fill is not None else None
-        )
-        summary, _ = evaluate_policy(
-            "trained", env_config, int(cfg.eval_episodes), suite_seed=int(cfg.eval_suite_seed), agent=agent
-        )
-        row: dict[str, float] = {"episode": len(rows)}
-        for k in EVAL_FIELDS:
-            row[k], row[f"{k}_ci_low"], row[f"{k}_ci_high"] = (summary[k][s] for s in ("mean", "ci_low", "ci_high"))
-            if logger is not None:
-                logger.log_scalar(f"eval/{k}", row[k], step=len(rows))
-        sync_critic(loss, critic)
-        diag = held_out_diagnostics(
-            actor,
-            critic,
-            agent,
-            env_config,
-            DIAG_EPISODES,
-            DIAG_SEED,
-            float(algo.gamma),
-            num_windows=int(cfg.state.num_windows),
-            reward_scale=reward_scale,
-        )
-        row.update(diag)
+    row: dict[str, float] = {"episode": step}
+    for k in EVAL_FIELDS:
+        row[k], row[f"{k}_ci_low"], row[f"{k}_ci_high"] = (summary[k][s] for s in ("mean", "ci_low", "ci_high"))
         if logger is not None:
-            for k, v in diag.items():
-                logger.log_scalar(f"diagnostics/{k}", v, step=len(rows))
-        evals.append(row)
-        with open(eval_path, "a", newline="") as f:
-            csv.writer(f).writerow([row[k] for k in eval_fields])
-        clock["eval_s"] += time.perf_counter() - t0
+            logger.log_scalar(f"eval/{k}", row[k], step=step)
+    sync_critic(run.loss, run.critic)
+    diag = held_out_diagnostics(
+        run.actor,
+        run.critic,
+        agent,
+        run.env_config,
+        DIAG_EPISODES,
+        DIAG_SEED,
+        float(run.algo.gamma),
+        num_windows=int(cfg.state.num_windows),
+        reward_scale=float(run.algo.get("reward_scale", 1.0)),
+    )
+    row.update(diag)
+    if logger is not None:
+        for k, v in diag.items():
+            logger.log_scalar(f"diagnostics/{k}", v, step=step)
+    run.evals.append(row)
+    with open(run.out / "eval.csv", "a", newline="") as f:
+        csv.writer(f).writerow([row[k] for k in EVAL_CSV_FIELDS])
+    run.clock["eval_s"] += time.perf_counter() - t0
 
-    bar = tqdm(total=int(cfg.episodes), initial=len(rows), desc=f"train {algo.name}", disable=not cfg.progress)
-    iterator = iter(collector)
-    while len(rows) < int(cfg.episodes):
-        t0 = time.perf_counter()
-        data = next(iterator).reshape(n, -1)
-        t1 = time.perf_counter()
-        clock["collect_s"] += t1 - t0
-        stored = data.reshape(-1).select(*BUFFER_KEYS)
-        if anchor_weight > 0 and (len(buffer) == 0 or ANCHOR_KEY in buffer[:1].keys()):  # not in older buffers
-            with torch.no_grad():
-                stored.set(ANCHOR_KEY, start_actor(stored.select(OBS).clone())["action"])
-        buffer.extend(stored)
-        frames += data.numel()
-        explore[1].step(data.numel())
-        if len(buffer) >= max(int(cfg.warmup_frames), int(cfg.batch_size)):
-            bc = float(algo.get("bc_weight", 0.0))
-            update_carry += data.numel() * float(cfg.updates_per_frame)  # fractional rates accumulate
-            for _ in range(int(update_carry)):
-                demo = demos.sample(n_demo) if demos is not None else None
-                result = update(
-                    loss,
-                    updater,
-                    opt_actor,
-                    opt_critic,
-                    buffer.sample(),
-                    demo,
-                    bc,
-                    train_actor=frames >= actor_from and updates % policy_delay == 0,
-                    reward_scale=reward_scale,
-                    anchor=start_actor,
-                    anchor_weight=anchor_weight,
-                )
-                losses = {k: result[k] for k in ("loss_value", "loss_actor")}
-                for k in UPDATE_DIAGNOSTICS:
-                    diag_sum[k] += result[k]
-                diag_n += 1
-                updates += 1
-            update_carry -= int(update_carry)
-        clock["update_s"] += time.perf_counter() - t1
-        nxt = data["next"]
-        for t in range(data.shape[1]):  # episode bookkeeping, one column of steps at a time
-            if len(rows) >= int(cfg.episodes):  # exactly `episodes` rows: later ends in this batch are dropped
-                break
-            ret += nxt["reward"][:, t, 0]
-            track += nxt["target_visible"][:, t, 0].float()
-            for w in nxt["done"][:, t, 0].nonzero().squeeze(1).tolist():
-                if len(rows) >= int(cfg.episodes):
-                    break
-                row = {
-                    "episode": len(rows) + 1,
-                    "reward": float(ret[w]),
-                    "collision": float(nxt["terminated"][w, t, 0]),
-                    "tracking_steps": float(track[w]),
-                    "coverage": float(nxt["coverage"][w, t, 0]),
-                    "entropy": float(nxt["entropy"][w, t, 0]),
-                    "length": float(nxt["step_count"][w, t, 0]),
-                    **losses,
-                    "env_steps_per_s": frames / max(time.perf_counter() - start, 1e-9),
-                    **{k: diag_sum[k] / diag_n if diag_n else math.nan for k in UPDATE_DIAGNOSTICS},
-                }
-                diag_sum, diag_n = dict.fromkeys(UPDATE_DIAGNOSTICS, 0.0), 0
-                rows.append(row)
-                bar.update(1)
-                ret[w], track[w] = 0.0, 0.0
-                with open(log_path, "a", newline="") as f:
-                    csv.writer(f).writerow([row[k] for k in LOG_FIELDS])
-                if logger is not None:
-                    for k in LOG_FIELDS[1:]:
-                        logger.log_scalar(f"train/{k}", row[k], step=len(rows))
-                if int(cfg.eval_every) and len(rows) % int(cfg.eval_every) == 0:
-                    evaluate_now()
-                if len(rows) % int(cfg.checkpoint_every) == 0:
-                    checkpoint()
-    bar.close()
-    collector.shutdown()
-    checkpoint()
-    sync_critic(loss, critic)
-    for name, module in (("actor.pt", actor), ("critic.pt", critic)):
+
+def store(run: Run, data: TensorDictBase) -> None:
+    """The batch's transitions into the replay buffer (with KbDDPG's prior anchor pi0(s) where it is used)."""
+    stored = data.reshape(-1).select(*BUFFER_KEYS)
+    anchored = float(run.algo.get("prior_weight", 0.0)) > 0
+    if anchored and (len(run.buffer) == 0 or ANCHOR_KEY in run.buffer[:1].keys()):  # not in older buffers
+        with torch.no_grad():
+            stored.set(ANCHOR_KEY, run.start_actor(stored.select(OBS).clone())["action"])
+    run.buffer.extend(stored)
+    run.frames += data.numel()
+    run.explore[1].step(data.numel())
+
+
+def update_round(run: Run, new_frames: int) -> None:
+    """``updates_per_frame`` updates per new frame (fractions carry over) once the warm-up is collected."""
+    cfg, algo = run.cfg, run.algo
+    if len(run.buffer) < max(int(cfg.warmup_frames), int(cfg.batch_size)):
+        return
+    actor_from = int(cfg.warmup_frames) + int(algo.get("actor_delay_frames", 0))
+    policy_delay = int(algo.get("policy_delay", 1))
+    run.update_carry += new_frames * float(cfg.updates_per_frame)
+    for _ in range(int(run.update_carry)):
+        demo = run.demos.sample(run.n_demo) if run.demos is not None else None  # before the batch: RNG order
+        result = update(
+            run.loss,
+            run.updater,
+            run.opt_actor,
+            run.opt_critic,
+            run.buffer.sample(),
+            demo,
+            float(algo.get("bc_weight", 0.0)),
+            train_actor=run.frames >= actor_from and run.updates % policy_delay == 0,
+            reward_scale=float(algo.get("reward_scale", 1.0)),
+            anchor=run.start_actor,
+            anchor_weight=float(algo.get("prior_weight", 0.0)),
+        )
+        run.losses = {k: result[k] for k in ("loss_value", "loss_actor")}
+        for k in UPDATE_DIAGNOSTICS:
+            run.diag_sum[k] += result[k]
+        run.diag_n += 1
+        run.updates += 1
+    run.update_carry -= int(run.update_carry)
+
+
+def log_episode(
+    run: Run, nxt: TensorDictBase, w: int, t: int, ret: float, track: float, env_steps_per_s: float
+) -> None:
+    """One row of episodes.csv (and the logger) for world ``w``'s episode that ended at column ``t``;
+    then the periodic evaluation and checkpoint when they are due."""
+    cfg = run.cfg
+    d_n, d_sum = run.diag_n, run.diag_sum
+    row = {
+        "episode": len(run.rows) + 1,
+        "reward": ret,
+        "collision": float(nxt["terminated"][w, t, 0]),
+        "tracking_steps": track,
+        "coverage": float(nxt["coverage"][w, t, 0]),
+        "entropy": float(nxt["entropy"][w, t, 0]),
+        "length": float(nxt["step_count"][w, t, 0]),
+        **run.losses,
+        "env_steps_per_s": env_steps_per_s,
+        **{k: d_sum[k] / d_n if d_n else math.nan for k in UPDATE_DIAGNOSTICS},
+    }
+    run.diag_sum, run.diag_n = dict.fromkeys(UPDATE_DIAGNOSTICS, 0.0), 0
+    run.rows.append(row)
+    with open(run.out / "episodes.csv", "a", newline="") as f:
+        csv.writer(f).writerow([row[k] for k in LOG_FIELDS])
+    if run.logger is not None:
+        for k in LOG_FIELDS[1:]:
+            run.logger.log_scalar(f"train/{k}", row[k], step=len(run.rows))
+    if int(cfg.eval_every) and len(run.rows) % int(cfg.eval_every) == 0:
+        evaluate_now(run)
+    if len(run.rows) % int(cfg.checkpoint_every) == 0:
+        save_run(run)
+
+
+def finish(run: Run, wall: float, policy_seconds: float) -> None:
+    """Final checkpoint, networks, timing.json, training.png and the start-vs-trained suite comparison."""
+    cfg, out, clock = run.cfg, run.out, run.clock
+    save_run(run)
+    sync_critic(run.loss, run.critic)
+    for name, module in (("actor.pt", run.actor), ("critic.pt", run.critic)):
         atomic_torch_save(module.state_dict(), out / name)
-    wall = time.perf_counter() - start
-    env_s = clock["collect_s"] - policy_clock.seconds
+    env_s = clock["collect_s"] - policy_seconds
     timing = {
         "wall_s": wall,
         "env_transforms_gp_s": env_s,
-        "policy_inference_s": policy_clock.seconds,
+        "policy_inference_s": policy_seconds,
         "update_s": clock["update_s"],
         "eval_s": clock["eval_s"],
         "env_share_of_training": env_s / max(wall - clock["eval_s"], 1e-9),
-        "frames": frames,
-        "updates": updates,
+        "frames": run.frames,
+        "updates": run.updates,
     }
     write_json(out / "timing.json", timing)
-    plot_training(rows, out / "training.png", str(algo.name))
+    plot_training(run.rows, out / "training.png", str(run.algo.name))
     if int(cfg.final_eval_episodes):  # the same (final) GP predictor behind both: only the actor differs
-        gp = fill.predictor.state_dict() if fill is not None else None
-        agents = [TrainedAgent(a, config["state"], config["predict"], gp) for a in (start_actor, actor)]
-        result = compare_to_start(*agents, env_config, int(cfg.final_eval_episodes), int(cfg.eval_suite_seed))
+        gp = run.fill.predictor.state_dict() if run.fill is not None else None
+        agents = [TrainedAgent(a, run.config["state"], run.config["predict"], gp) for a in (run.start_actor, run.actor)]
+        result = compare_to_start(*agents, run.env_config, int(cfg.final_eval_episodes), int(cfg.eval_suite_seed))
         write_json(out / "before_after.json", result)
-    return rows
+
+
+def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
+    """Run the configured training (Algorithm 1): collect, store, update, log; returns the per-episode rows."""
+    run = build_run(cfg, out)
+    state = restore(run, str(cfg.resume)) if cfg.get("resume") else None
+    collector = Collector(
+        run.env, run.explore, frames_per_batch=int(cfg.frames_per_batch), total_frames=-1,
+        auto_register_policy_transforms=False,
+    )  # fmt: skip
+    if state is not None:  # after the collector's construction: its reset commits (empty) GP episodes and
+        torch.set_rng_state(state["rng"])  # its policy probe draws exploration noise from the global RNG
+        if run.fill is not None:
+            run.fill.dataset, run.fill._since_fit = state["gp_dataset"], int(state["gp_since_fit"])
+    policy_clock = _Stopwatch(run.explore)
+    start_logs(run)
+    n, episodes = int(cfg.num_envs), int(cfg.episodes)
+    device = next(run.actor.parameters()).device
+    ret, track = torch.zeros(n, device=device), torch.zeros(n, device=device)
+    bar = tqdm(total=episodes, initial=len(run.rows), desc=f"train {cfg.algo.name}", disable=not cfg.progress)
+    start, batches = time.perf_counter(), iter(collector)
+    while len(run.rows) < episodes:
+        t0 = time.perf_counter()
+        data = next(batches).reshape(n, -1)  # collect (exploration noise on)
+        t1 = time.perf_counter()
+        run.clock["collect_s"] += t1 - t0
+        store(run, data)
+        update_round(run, data.numel())
+        run.clock["update_s"] += time.perf_counter() - t1
+        nxt = data["next"]
+        for t in range(data.shape[1]):  # log: one column of steps at a time, each finished episode a row
+            ret += nxt["reward"][:, t, 0]
+            track += nxt["target_visible"][:, t, 0].float()
+            for w in nxt["done"][:, t, 0].nonzero().squeeze(1).tolist():
+                if len(run.rows) < episodes:  # exactly `episodes` rows: later ends in this batch are dropped
+                    speed = run.frames / max(time.perf_counter() - start, 1e-9)
+                    log_episode(run, nxt, w, t, float(ret[w]), float(track[w]), speed)
+                    bar.update(1)
+                ret[w], track[w] = 0.0, 0.0
+    bar.close()
+    collector.shutdown()
+    finish(run, time.perf_counter() - start, policy_clock.seconds)
+    return run.rows
 
 
 def plot_training(rows: list[dict[str, float]], path: Path, label: str) -> None:
