@@ -185,3 +185,42 @@ def test_bad_rollout_keys_are_named(key, value):
 
     with pytest.raises(ValueError, match=rf"^{key}="):
         check_keys(_compose("rollout", **{key: value}), ROLLOUT_KEYS)
+
+
+def test_every_experiment_run_key_has_a_check():
+    from uav_torchrl.experiments.common import EXPERIMENT_KEYS
+
+    root = Path(__file__).resolve().parent.parent / "conf" / "experiments"
+    keys = set()
+    for path in root.glob("*.yaml"):
+        keys |= {k for k in OmegaConf.load(path) if k not in ("defaults", "hydra", "profile", "profiles")}
+    assert keys <= set(EXPERIMENT_KEYS), keys - set(EXPERIMENT_KEYS)
+
+
+@pytest.mark.parametrize(
+    "name,key,value",
+    [
+        ("experiments/fig8_10_search", "profile", "huge"),
+        ("experiments/fig8_10_search", "suite_seed", -1),
+        ("experiments/fig8_10_search", "curve_speeds", [0.5, "fast"]),
+        ("experiments/fig8_10_search", "checkpoint", 3),
+        ("experiments/fig11_12_training", "algos", ["ddpg", "ppo"]),
+        ("experiments/fig11_12_training", "smooth", 0),
+        ("experiments/fig11_12_training", "sweep_dir", 5),
+        ("experiments/fig7_alpha", "algo", "sac"),
+        ("experiments/fig13_14_scenarios", "obstacles", [2, -1]),
+        ("experiments/fig13_14_scenarios", "sizes", []),
+        ("experiments/fig13_14_scenarios", "size_steps", [300, 0]),
+        ("experiments/fig9_targets", "seed", "x"),
+        ("experiments/diagnose", "episodes", 0),
+        ("experiments/diagnose", "k_p", float("nan")),
+        ("experiments/report", "strict", "yes"),
+        ("experiments/report", "prefer", []),
+        ("experiments/report", "root", ""),
+    ],
+)
+def test_bad_experiment_keys_are_named(name, key, value):
+    from uav_torchrl.experiments.common import validate_experiment
+
+    with pytest.raises(ValueError, match=rf"^{key}="):
+        validate_experiment(_compose(name, **{key: value}))

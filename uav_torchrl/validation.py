@@ -112,3 +112,29 @@ def check_keys(cfg: Mapping[str, Any], table: Mapping[str, Check], prefix: str =
     for key, check in table.items():
         if key in cfg:
             check(f"{prefix}{key}", cfg[key])
+
+
+def path_or_null(key: str, value: Any) -> None:
+    if value is not None and (not isinstance(value, str) or not value):
+        _fail(key, value, "must be a path or null")
+
+
+def int_list(minimum: int) -> Check:
+    def check(key: str, v: Any) -> None:
+        items = v if isinstance(v, list | tuple) else None
+        if not items or not all(isinstance(x, int) and not isinstance(x, bool) and x >= minimum for x in items):
+            _fail(key, v, f"must be a non-empty list of integers >= {minimum}")
+
+    return check
+
+
+def number_list(minimum: float) -> Check:
+    def check(key: str, v: Any) -> None:
+        items = v if isinstance(v, list | tuple) else None
+        ok = bool(items) and all(
+            isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x) and x >= minimum for x in items
+        )
+        if not ok:
+            _fail(key, v, f"must be a non-empty list of numbers >= {minimum:g}")
+
+    return check

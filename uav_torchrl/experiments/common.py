@@ -14,6 +14,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from uav_torchrl.files import atomic_write, pyplot, save_figure, write_json  # noqa: F401 (the experiments use them)
+from uav_torchrl.validation import boolean, check_keys, int_list, integer, number, number_list, path_or_null, text
 
 CONF = Path(__file__).resolve().parent.parent.parent / "conf"
 SUMMARY = "summary.json"
@@ -99,6 +100,59 @@ def agent_checkpoint(cfg: DictConfig, out: Path) -> str:
     return str(train_agent(out / "agent", str(block.get("algo", "kbddpg")), cfg.env, **overrides))
 
 
+def _sweep_dir(key: str, value: Any) -> None:
+    ok = (
+        value is None
+        or (isinstance(value, str) and value)
+        or (isinstance(value, list | tuple) and value and all(isinstance(v, str) and v for v in value))
+    )
+    if not ok:
+        raise ValueError(f"{key}={value!r}: must be a folder, a list of folders or null")
+
+
+#: the run keys of conf/experiments/*.yaml (profiles are checked by :func:`profile`) and their checks
+EXPERIMENT_KEYS = {
+    "checkpoint": path_or_null,
+    "episodes": integer(1),
+    "seed": integer(0),
+    "suite_seed": integer(0),
+    "k_p": number(0),
+    "sweep_dir": _sweep_dir,
+    "algos": lambda key, v: check_algo_list(key, v),
+    "algo": lambda key, v: check_algo_list(key, [v]),
+    "smooth": integer(1),
+    "obstacles": int_list(0),
+    "sizes": int_list(1),
+    "size_steps": int_list(1),
+    "fig13_steps": integer(1),
+    "curve_speeds": number_list(0),
+    "prefer": lambda key, v: text_list(key, v),
+    "root": text,
+    "out": text,
+    "strict": boolean,
+}
+
+
+def check_algo_list(key: str, value: Any) -> None:
+    from uav_torchrl.algos import ALGOS
+
+    if not isinstance(value, list | tuple) or not value or any(v not in ALGOS for v in value):
+        raise ValueError(f"{key}={value!r}: expected algorithms among {list(ALGOS)}")
+
+
+def text_list(key: str, value: Any) -> None:
+    if not isinstance(value, list | tuple) or not value or not all(isinstance(v, str) and v for v in value):
+        raise ValueError(f"{key}={value!r}: must be a non-empty list of names")
+
+
+def validate_experiment(cfg: Mapping[str, Any] | DictConfig) -> None:
+    """One ValueError naming the first bad run key of an experiment's config (and its profile)."""
+    plain = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
+    check_keys(plain, EXPERIMENT_KEYS)
+    if "profiles" in cfg:
+        profile(cfg)  # type: ignore[arg-type]
+
+
 def experiment_main(config_name: str, run: Any) -> Any:
     """The Hydra entry point of an experiment: ``run(cfg, out) -> summary`` in the run folder, then its
     verdict and the files written."""
@@ -107,6 +161,7 @@ def experiment_main(config_name: str, run: Any) -> Any:
 
     @hydra.main(version_base=None, config_path=str(CONF), config_name=config_name)
     def main(cfg: DictConfig) -> None:
+        validate_experiment(cfg)
         out = Path(HydraConfig.get().runtime.output_dir)
         summary = run(cfg, out)
         print(summary["verdict"])

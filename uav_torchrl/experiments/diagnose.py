@@ -85,6 +85,9 @@ def main() -> None:
 
     @hydra.main(version_base=None, config_path=str(CONF), config_name="experiments/diagnose")
     def entry(cfg: DictConfig) -> None:
+        from uav_torchrl.experiments.common import validate_experiment
+
+        validate_experiment(cfg)
         _main(cfg, Path(HydraConfig.get().runtime.output_dir))
 
     entry()

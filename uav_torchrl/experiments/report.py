@@ -137,6 +137,9 @@ def build_report(root: Path, out: Path, prefer: list[str], strict: bool = True) 
 
 @hydra.main(version_base=None, config_path=str(CONF), config_name="experiments/report")
 def main(cfg: DictConfig) -> None:
+    from uav_torchrl.experiments.common import validate_experiment
+
+    validate_experiment(cfg)
     path = build_report(Path(cfg.root), Path(cfg.out), [str(p) for p in cfg.prefer], bool(cfg.strict))
     print(f"wrote {path}")
 
