@@ -23,7 +23,17 @@ from uav_torchrl.episodes import EPISODE_METRICS, run_batch
 from uav_torchrl.files import atomic_write, write_json
 from uav_torchrl.policies import POLICIES, make_policy
 from uav_torchrl.stats import mean_ci, proportion_ci
-from uav_torchrl.validation import boolean, check_keys, choice, integer, integer_at_least, number, resolve_device, text
+from uav_torchrl.validation import (
+    boolean,
+    check_keys,
+    choice,
+    integer,
+    integer_at_least,
+    number,
+    path_or_null,
+    resolve_device,
+    text,
+)
 from uav_torchrl.viz.video import FORMATS as VIDEO_FORMATS
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
@@ -60,8 +70,7 @@ def evaluate_policy(
     state extraction and GP fill it was trained with.
     """
     episodes, batch_size = integer_at_least("episodes", episodes), integer_at_least("batch_size", batch_size)
-    if isinstance(k_p, bool) or not isinstance(k_p, int | float) or not math.isfinite(k_p) or k_p < 0:
-        raise ValueError(f"k_p={k_p!r}: must be a finite number >= 0")
+    EVALUATE_KEYS["k_p"]("k_p", k_p)
     # a bad checkpoint or an unknown name fails before any work; a trained actor is stateless and
     # loaded once, the named baselines are built per batch (the random walk is seeded per batch)
     if checkpoint is not None:
@@ -136,15 +145,10 @@ def format_table(policy: str, summary: dict[str, dict[str, float]]) -> str:
     return "\n".join(lines)
 
 
-def nullable_text(key: str, value: Any) -> None:
-    if value is not None and (not isinstance(value, str) or not value):
-        raise ValueError(f"{key}={value!r}: must be a path or null")
-
-
 #: the run keys of conf/evaluate.yaml (env.* keys are EnvConfig's) and their checks
 EVALUATE_KEYS = {
     "policy": choice(*POLICIES),
-    "checkpoint": nullable_text,
+    "checkpoint": path_or_null,
     "episodes": integer(1),
     "batch_size": integer(1),
     "suite_seed": integer(0),

@@ -216,7 +216,7 @@ def compare_to_start(
     and collisions (``helped`` needs the difference's interval above 0 and no more collisions)."""
     from uav_torchrl.evaluate import evaluate_policy
 
-    _, a = evaluate_policy("start", env_config, episodes, suite_seed=suite_seed, agent=start)  # on the actors' device
+    _, a = evaluate_policy("start", env_config, episodes, suite_seed=suite_seed, agent=start)
     _, b = evaluate_policy("trained", env_config, episodes, suite_seed=suite_seed, agent=trained)
     out: dict[str, dict[str, Any]] = {}
     for k in COMPARE_FIELDS:
@@ -303,6 +303,7 @@ class Run:
     diag_n: int = 0
     clock: dict[str, float] = field(default_factory=lambda: {"collect_s": 0.0, "update_s": 0.0, "eval_s": 0.0})
     logger: Any = None
+    store_anchor: bool = False  # pi0(s) goes into the buffer (KbDDPG's prior anchor; not in older resumed buffers)
 
     @property
     def algo(self) -> DictConfig:
@@ -470,8 +471,7 @@ def evaluate_now(run: Run) -> None:
 def store(run: Run, data: TensorDictBase) -> None:
     """The batch's transitions into the replay buffer (with KbDDPG's prior anchor pi0(s) where it is used)."""
     stored = data.reshape(-1).select(*BUFFER_KEYS)
-    anchored = float(run.algo.get("prior_weight", 0.0)) > 0
-    if anchored and (len(run.buffer) == 0 or ANCHOR_KEY in run.buffer[:1].keys()):  # not in older buffers
+    if run.store_anchor:
         with torch.no_grad():
             stored.set(ANCHOR_KEY, run.start_actor(stored.select(OBS).clone())["action"])
     run.buffer.extend(stored)
@@ -573,6 +573,8 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     """Run the configured training (Algorithm 1): collect, store, update, log; returns the per-episode rows."""
     run = build_run(cfg, out)
     state = restore(run, str(cfg.resume)) if cfg.get("resume") else None
+    anchored = float(cfg.algo.get("prior_weight", 0.0)) > 0
+    run.store_anchor = anchored and (len(run.buffer) == 0 or ANCHOR_KEY in run.buffer[:1].keys())
     collector = Collector(
         run.env, run.explore, frames_per_batch=int(cfg.frames_per_batch), total_frames=-1,
         auto_register_policy_transforms=False,
