@@ -47,6 +47,7 @@ from uav_torchrl.algos.factory import (
     make_algo_loss,
     sync_critic,
 )
+from uav_torchrl.algos.nstep import STEPS_KEY, n_step_transitions
 from uav_torchrl.algos.schema import validate_algo
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
@@ -127,11 +128,25 @@ def validate(cfg: DictConfig) -> None:
     validate_algo(OmegaConf.to_container(cfg.algo, resolve=True))
 
 
-def collect_demonstrations(env, episodes: int, max_frames: int) -> TensorDictBase:
+def buffer_keys(n_step: int) -> tuple:
+    """What a stored transition holds: with n-step targets also their length k (``steps_to_next_obs``)."""
+    return BUFFER_KEYS + ((STEPS_KEY,) if n_step > 1 else ())
+
+
+def to_transitions(data: TensorDictBase, algo: DictConfig) -> TensorDictBase:
+    """A ``[worlds, time]`` batch as the flat transitions the replay buffer stores (n-step ones if
+    ``algo.n_step`` > 1)."""
+    n_step = int(algo.get("n_step", 1))
+    if n_step > 1:
+        data = n_step_transitions(data, float(algo.gamma), n_step)
+    return data.reshape(-1).select(*buffer_keys(n_step))
+
+
+def collect_demonstrations(env, episodes: int, max_frames: int, algo: DictConfig) -> TensorDictBase:
     """Transitions of the prior policy (the demonstrator of DDPGfD here), ``episodes`` per world."""
     prior = PriorPolicy(omega_max=env.base_env.config.omega_max)
     data = env.rollout(env.base_env.config.max_steps * episodes, prior, break_when_any_done=False)
-    return data.reshape(-1)[:max_frames].select(*BUFFER_KEYS)
+    return to_transitions(data, algo)[:max_frames]
 
 
 def update(
@@ -338,7 +353,7 @@ def build_run(cfg: DictConfig, out: Path) -> Run:
     demos, n_demo = None, 0
     if algo.name == "ddpgfd":
         demos = TensorDictReplayBuffer(storage=LazyTensorStorage(int(cfg.buffer_size), device=device))
-        demos.extend(collect_demonstrations(env, int(algo.demo_episodes), int(cfg.buffer_size)))
+        demos.extend(collect_demonstrations(env, int(algo.demo_episodes), int(cfg.buffer_size), algo))
         n_demo = max(1, round(float(algo.demo_ratio) * int(cfg.batch_size)))
         buffer = TensorDictReplayBuffer(
             storage=LazyTensorStorage(int(cfg.buffer_size), device=device), batch_size=int(cfg.batch_size) - n_demo
@@ -470,7 +485,7 @@ def evaluate_now(run: Run) -> None:
 
 def store(run: Run, data: TensorDictBase) -> None:
     """The batch's transitions into the replay buffer (with KbDDPG's prior anchor pi0(s) where it is used)."""
-    stored = data.reshape(-1).select(*BUFFER_KEYS)
+    stored = to_transitions(data, run.algo)
     if run.store_anchor:
         with torch.no_grad():
             stored.set(ANCHOR_KEY, run.start_actor(stored.select(OBS).clone())["action"])

@@ -22,6 +22,7 @@ critic_layer_norm: false     # LayerNorm after each critic hidden layer
 action_bound: clamp          # clamp: zero actor gradient outside [-omega_max, omega_max] | inward: passes it where it points back in
 loss: ddpg                   # ddpg (the paper: TorchRL DDPGLoss) | td3 (TorchRL TD3Loss: two critics, smoothed target; beyond the paper)
 policy_delay: 1              # actor step every this many critic steps (TD3 uses 2)
+n_step: 1                    # critic TD target over n steps (paper: 1-step DDPG); >1: uav_torchrl.algos.nstep, correct at collisions
 policy_noise: 0.2            # td3 only: target policy smoothing noise (rad/step) ...
 noise_clip: 0.5              # ... clipped at this
 prior_weight: 0.0            # > 0: actor loss -Q/mean|Q| + w * mean (pi - pi_start)^2, pi_start = the starting actor (KbDDPG: the prior)

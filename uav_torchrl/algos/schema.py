@@ -32,6 +32,7 @@ ALGO_KEYS: dict[str, Check] = {
     "action_bound": choice(*BOUNDS),
     "loss": choice(*LOSSES),
     "policy_delay": integer(1),
+    "n_step": integer(1),
     "policy_noise": number(0),
     "noise_clip": number(0),
     "prior_weight": number(0, 1e6),
