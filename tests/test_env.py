@@ -366,6 +366,8 @@ def test_literal_numpy_reference_env_follows_the_same_formulas():
         (torch.zeros(2, 2), r"shape \(2, 2\)"),
         (torch.zeros(2), r"shape \(2,\)"),
         (torch.zeros(2, 1, dtype=torch.bool), "dtype"),
+        (torch.zeros(2, 1, dtype=torch.float64), "dtype torch.float64"),
+        (torch.zeros(2, 1, dtype=torch.int64), "dtype torch.int64"),
     ],
 )
 def test_bad_actions_get_one_error_naming_action(action, match):
@@ -376,9 +378,9 @@ def test_bad_actions_get_one_error_naming_action(action, match):
         env.step(td)
 
 
-def test_float64_and_out_of_range_actions_are_cast_and_clipped():
+def test_out_of_range_actions_are_clipped():
     a, b = UAVSearchTrackEnv(num_envs=2, seed=0), UAVSearchTrackEnv(num_envs=2, seed=0)
     ta, tb = a.reset(), b.reset()
-    ta["action"] = torch.tensor([[5.0], [-0.3]], dtype=torch.float64)  # 5 rad/step clips to omega_max = 1
+    ta["action"] = torch.tensor([[5.0], [-0.3]])  # 5 rad/step clips to omega_max = 1
     tb["action"] = torch.tensor([[1.0], [-0.3]])
     assert torch.equal(a.step(ta)["next", "uav_position"], b.step(tb)["next", "uav_position"])

@@ -63,21 +63,27 @@ def check_invariants(env: UAVSearchTrackEnv, nxt) -> None:
 
 
 def test_env_invariants_hold_under_random_configs_and_actions():
-    count = {"world_steps": 0, "examples": 0}
+    count = {"world_steps": 0, "examples": 0, "refused": 0}
 
     @settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
     @given(cfg=configs(), seed=st.integers(0, 2**31 - 1), num_envs=st.integers(8, 24), scale=st.floats(0.1, 3.0))
     def run(cfg, seed, num_envs, scale):
-        env = UAVSearchTrackEnv(EnvConfig.from_any(cfg), num_envs=num_envs, seed=seed)
-        gen = torch.Generator().manual_seed(seed)
-        td = env.reset()
-        width = 2 if cfg["action_accel"] else 1
-        for _ in range(STEPS):
-            td["action"] = (torch.rand((num_envs, width), generator=gen) * 2 - 1) * scale * cfg["omega_max"] * 1.5
-            out, td = env.step_and_maybe_reset(td)
-            check_invariants(env, out["next"])
-            count["world_steps"] += num_envs
+        try:
+            env = UAVSearchTrackEnv(EnvConfig.from_any(cfg), num_envs=num_envs, seed=seed)
+            gen = torch.Generator().manual_seed(seed)
+            td = env.reset()
+            width = 2 if cfg["action_accel"] else 1
+            for _ in range(STEPS):
+                td["action"] = (torch.rand((num_envs, width), generator=gen) * 2 - 1) * scale * cfg["omega_max"] * 1.5
+                out, td = env.step_and_maybe_reset(td)
+                check_invariants(env, out["next"])
+                count["world_steps"] += num_envs
+        except ValueError as err:  # a crowded map may not fit its obstacles: the promised named refusal
+            assert str(err).startswith(f"env.num_obstacles={cfg['num_obstacles']}: could not place"), err
+            count["refused"] += 1
+            return
         count["examples"] += 1
 
     run()
-    assert count["examples"] >= EXAMPLES and count["world_steps"] >= 100_000, count
+    assert count["examples"] + count["refused"] >= EXAMPLES and count["refused"] <= EXAMPLES // 10, count
+    assert count["world_steps"] >= 100_000, count

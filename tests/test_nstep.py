@@ -48,9 +48,7 @@ def test_three_step_windows_by_hand():
 
 
 @settings(max_examples=40, deadline=None)
-@given(
-    st.integers(1, 3), st.integers(1, 12), st.integers(1, 6), st.floats(0.1, 1.0), st.integers(0, 10_000)
-)
+@given(st.integers(1, 3), st.integers(1, 12), st.integers(1, 6), st.floats(0.1, 1.0), st.integers(0, 10_000))
 def test_n_step_sums_equal_a_loop(worlds, steps, n, gamma, seed):
     gen = torch.Generator().manual_seed(seed)
     r = torch.randn(worlds, steps, generator=gen)

@@ -22,11 +22,12 @@ from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.episodes import EPISODE_METRICS, run_batch
 from uav_torchrl.files import atomic_write, write_json
 from uav_torchrl.policies import POLICIES, make_policy
+from uav_torchrl.schema import validate_config
 from uav_torchrl.stats import mean_ci, proportion_ci
 from uav_torchrl.validation import (
     boolean,
-    check_keys,
     choice,
+    device,
     integer,
     integer_at_least,
     number,
@@ -158,14 +159,13 @@ EVALUATE_KEYS = {
     "progress": boolean,
     "video": integer(0),
     "video_format": choice(*VIDEO_FORMATS),
+    "device": device,
 }
 
 
 def validate(cfg: DictConfig) -> None:
     """One ValueError naming the first bad key, before any work (an unknown env key included)."""
-    check_keys(cfg, EVALUATE_KEYS if not cfg.get("checkpoint") else {**EVALUATE_KEYS, "policy": text})
-    resolve_device("device", cfg.get("device", "cpu"))
-    EnvConfig.from_any(cfg.env)
+    validate_config(cfg, EVALUATE_KEYS if not cfg.get("checkpoint") else {**EVALUATE_KEYS, "policy": text})
 
 
 @hydra.main(version_base=None, config_path=CONF_DIR, config_name="evaluate")

@@ -34,8 +34,9 @@ from uav_torchrl.algos.factory import OBS, ActionBound
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.files import atomic_write, pyplot, save_figure, write_json
 from uav_torchrl.models import LeanKAN
+from uav_torchrl.schema import validate_config
 from uav_torchrl.transforms import feature_names_for
-from uav_torchrl.validation import check_keys, integer
+from uav_torchrl.validation import integer, path_or_null
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 #: candidate functions per edge (pykan's SYMBOLIC_LIB names): affine, low powers, the common saturations
@@ -239,15 +240,20 @@ def format_report(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-EXPLAIN_KEYS = {"episodes": integer(1), "suite_seed": integer(0), "fit_worlds": integer(1)}
+EXPLAIN_KEYS = {"checkpoint": path_or_null, "episodes": integer(1), "suite_seed": integer(0), "fit_worlds": integer(1)}
+
+
+def validate(cfg: DictConfig) -> None:
+    """One ValueError naming the first bad key (a checkpoint is required)."""
+    validate_config(cfg, EXPLAIN_KEYS)
+    if not cfg.get("checkpoint"):
+        raise ValueError("checkpoint=None: give the checkpoint.pt of a trained kbddpg or kan_ddpg run")
 
 
 @hydra.main(version_base=None, config_path=CONF_DIR, config_name="explain")
 def main(cfg: DictConfig) -> dict[str, Any]:
     """Hydra entry point (see module docstring)."""
-    check_keys(cfg, EXPLAIN_KEYS)
-    if not cfg.get("checkpoint"):
-        raise ValueError("checkpoint=None: give the checkpoint.pt of a trained kbddpg or kan_ddpg run")
+    validate(cfg)
     out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
     result = explain(
         str(cfg.checkpoint),

@@ -17,7 +17,8 @@ from uav_torchrl.envs import UAVSearchTrackEnv
 from uav_torchrl.episodes import run_batch
 from uav_torchrl.files import write_json
 from uav_torchrl.policies import POLICIES, make_policy
-from uav_torchrl.validation import boolean, check_keys, choice, integer, number
+from uav_torchrl.schema import validate_config
+from uav_torchrl.validation import boolean, choice, integer, number
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 
@@ -51,11 +52,16 @@ ROLLOUT_KEYS = {
 }
 
 
+def validate(cfg: DictConfig) -> None:
+    """One ValueError naming the first bad key (run keys, then the env group)."""
+    validate_config(cfg, ROLLOUT_KEYS)
+
+
 @hydra.main(version_base=None, config_path=CONF_DIR, config_name="rollout")
 def main(cfg: DictConfig) -> dict[str, Any]:
     """Hydra entry point: build env and policy from ``cfg``, run, print and save ``metrics.json``."""
     out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
-    check_keys(cfg, ROLLOUT_KEYS)  # one named error before any work
+    validate(cfg)  # one named error before any work
     env = UAVSearchTrackEnv(cfg.env, num_envs=int(cfg.num_envs), seed=int(cfg.seed))
     policy = make_policy(str(cfg.policy), env.config, k_p=float(cfg.k_p), seed=int(cfg.seed))
     metrics = run_episodes(env, policy, out if cfg.picture else None)

@@ -27,7 +27,6 @@ from tqdm import tqdm
 
 from uav_torchrl.algos import (
     TrainedAgent,
-    check_algo,
     check_same_config,
     load_checkpoint,
     make_actor,
@@ -48,13 +47,22 @@ from uav_torchrl.algos.factory import (
     sync_critic,
 )
 from uav_torchrl.algos.nstep import STEPS_KEY, n_step_transitions
-from uav_torchrl.algos.schema import validate_algo
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.files import atomic_torch_save, pyplot, remove_stale_temps, save_figure, write_json
 from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor, predict_config
+from uav_torchrl.schema import validate_config
 from uav_torchrl.stats import mean_ci
-from uav_torchrl.validation import integer_at_least, resolve_device
+from uav_torchrl.validation import (
+    Check,
+    boolean,
+    choice,
+    device,
+    integer,
+    number,
+    path_or_null,
+    resolve_device,
+)
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 LOG_FIELDS = (
@@ -94,38 +102,36 @@ def make_adam(params, lr: float, betas: tuple[float, ...], impl: str = "fused") 
     return torch.optim.Adam(params, lr=lr, betas=betas, **kw)
 
 
+#: every run key of conf/train.yaml and its check (tests/test_bad_inputs.py holds a bad value for each)
+TRAIN_KEYS: dict[str, Check] = {
+    "episodes": integer(1),
+    "num_envs": integer(1),
+    "seed": integer(0),
+    "frames_per_batch": integer(1),
+    "updates_per_frame": number(0, 64),
+    "batch_size": integer(1),
+    "device": device,
+    "adam": choice(*ADAM_IMPLS),
+    "buffer_size": integer(1),
+    "warmup_frames": integer(0),
+    "checkpoint_every": integer(1),
+    "resume": path_or_null,
+    "use_predictor": boolean,
+    "eval_every": integer(0),
+    "eval_episodes": integer(1),
+    "eval_suite_seed": integer(0),
+    "final_eval_episodes": integer(0),
+    "logger": choice(*LOGGERS),
+    "wandb_online": boolean,
+    "progress": boolean,
+}
+
+
 def validate(cfg: DictConfig) -> None:
-    """One ValueError naming the first bad training key."""
-    check_algo(str(cfg.algo.name))
-    resolve_device("device", cfg.get("device", "cpu"))
-    integer_at_least("seed", cfg.seed, minimum=0)
-    for key in ("use_predictor", "progress", "wandb_online"):
-        if not isinstance(cfg.get(key, False), bool):
-            raise ValueError(f"{key}={cfg.get(key)!r}: must be true or false")
-    integer_at_least("episodes", cfg.episodes)
-    integer_at_least("num_envs", cfg.num_envs)
-    integer_at_least("frames_per_batch", cfg.frames_per_batch)
-    integer_at_least("batch_size", cfg.batch_size)
-    integer_at_least("buffer_size", cfg.buffer_size)
-    integer_at_least("warmup_frames", cfg.warmup_frames, minimum=0)
-    upf = cfg.updates_per_frame
-    if isinstance(upf, bool) or not isinstance(upf, int | float) or not 0 <= float(upf) <= 64:
-        raise ValueError(f"updates_per_frame={cfg.updates_per_frame!r}: must be a number in [0, 64]")
-    integer_at_least("checkpoint_every", cfg.checkpoint_every)
-    integer_at_least("eval_every", cfg.eval_every, minimum=0)
-    integer_at_least("eval_episodes", cfg.eval_episodes)
-    integer_at_least("final_eval_episodes", cfg.get("final_eval_episodes", 0), minimum=0)
-    integer_at_least("algo.actor_delay_frames", cfg.algo.get("actor_delay_frames", 0), minimum=0)
-    if str(cfg.get("adam", "fused")) not in ADAM_IMPLS:
-        raise ValueError(f"adam={cfg.adam!r}: expected one of {ADAM_IMPLS}")
-    if str(cfg.logger) not in LOGGERS:
-        raise ValueError(f"logger={cfg.logger!r}: unknown logger, expected one of {LOGGERS}")
-    if cfg.use_predictor:  # builds (does not fit) the predictor: its keys are checked there
-        p = predict_config(cfg.predict)
-        make_fill(make_predictor(p), AccelerationDataset(p["w"], p["m"], p["max_episodes"]), p)
+    """One ValueError naming the first bad training key (run keys, then env/state/predict/algo)."""
+    validate_config(cfg, TRAIN_KEYS)
     if cfg.batch_size > cfg.buffer_size:
         raise ValueError(f"batch_size={cfg.batch_size}: larger than buffer_size={cfg.buffer_size}")
-    validate_algo(OmegaConf.to_container(cfg.algo, resolve=True))
 
 
 def buffer_keys(n_step: int) -> tuple:

@@ -114,6 +114,11 @@ def check_keys(cfg: Mapping[str, Any], table: Mapping[str, Check], prefix: str =
             check(f"{prefix}{key}", cfg[key])
 
 
+def device(key: str, value: Any) -> None:
+    """A device key (:func:`resolve_device`)."""
+    resolve_device(key, value)
+
+
 def path_or_null(key: str, value: Any) -> None:
     if value is not None and (not isinstance(value, str) or not value):
         _fail(key, value, "must be a path or null")
@@ -136,5 +141,17 @@ def number_list(minimum: float) -> Check:
         )
         if not ok:
             _fail(key, v, f"must be a non-empty list of numbers >= {minimum:g}")
+
+    return check
+
+
+def number_range(minimum: float) -> Check:
+    """A pair [lo, hi] of finite numbers with minimum <= lo <= hi."""
+
+    def check(key: str, v: Any) -> None:
+        ok = isinstance(v, list | tuple) and len(v) == 2
+        ok = ok and all(isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x) for x in v)
+        if not ok or not minimum <= v[0] <= v[1]:
+            _fail(key, v, f"must be a pair [lo, hi] with {minimum:g} <= lo <= hi")
 
     return check

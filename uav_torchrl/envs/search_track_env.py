@@ -209,17 +209,20 @@ class UAVSearchTrackEnv(EnvBase):
 
     # ------------------------------------------------------------------ helpers
     def _checked_action(self, action: Any) -> torch.Tensor:
-        """The action as float32 [num_envs, action_dim] on the env's device; one ValueError naming ``action``
-        if it has another shape, is not a real number or is not finite. Finite out-of-range values are
-        clipped to the bounds (omega_max, accel_max), as the dynamics of Sec 2.1 are defined there."""
+        """The action [num_envs, action_dim] on the env's device; one ValueError naming ``action`` if it has
+        another shape, is not float32 (the spec's dtype: float64 is refused, not cast) or is not finite.
+        Finite out-of-range values are clipped to the bounds (omega_max, accel_max), as the dynamics of
+        Sec 2.1 are defined there."""
         width = 2 if self.config.action_accel else 1
         if not isinstance(action, torch.Tensor):
             raise ValueError(f"action={action!r}: expected a tensor of shape [{self.num_envs}, {width}]")
         if tuple(action.shape) != (self.num_envs, width):
             raise ValueError(f"action: shape {tuple(action.shape)}, expected [{self.num_envs}, {width}]")
-        if action.dtype == torch.bool or action.is_complex():
-            raise ValueError(f"action: dtype {action.dtype}, expected real numbers (float32)")
-        action = action.detach().to(self.device, torch.float32)
+        if action.dtype != torch.float32:  # the action spec's dtype; a silent cast would hide a caller's bug
+            raise ValueError(
+                f"action: dtype {action.dtype}, expected torch.float32 (the action spec; cast with .float())"
+            )
+        action = action.detach().to(self.device)
         bad = ~torch.isfinite(action)
         if bool(bad.any()):
             world = int(bad.any(dim=1).nonzero()[0, 0])

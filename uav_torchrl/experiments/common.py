@@ -14,6 +14,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from uav_torchrl.files import atomic_write, pyplot, save_figure, write_json  # noqa: F401 (the experiments use them)
+from uav_torchrl.schema import validate_groups
 from uav_torchrl.validation import boolean, check_keys, int_list, integer, number, number_list, path_or_null, text
 
 CONF = Path(__file__).resolve().parent.parent.parent / "conf"
@@ -146,11 +147,12 @@ def text_list(key: str, value: Any) -> None:
 
 
 def validate_experiment(cfg: Mapping[str, Any] | DictConfig) -> None:
-    """One ValueError naming the first bad run key of an experiment's config (and its profile)."""
+    """One ValueError naming the first bad key of an experiment's config: run keys, profile, groups."""
     plain = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
     check_keys(plain, EXPERIMENT_KEYS)
     if "profiles" in cfg:
         profile(cfg)  # type: ignore[arg-type]
+    validate_groups(plain)  # the env (and predict) group the experiment composes
 
 
 def experiment_main(config_name: str, run: Any) -> Any:

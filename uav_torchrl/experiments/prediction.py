@@ -27,6 +27,8 @@ from uav_torchrl.experiments.common import write_summary
 from uav_torchrl.files import atomic_write, pyplot, save_figure, write_json
 from uav_torchrl.predict import AccelerationDataset, GPAccelerationPredictor
 from uav_torchrl.predict.factory import make_fill, make_predictor, predict_config
+from uav_torchrl.schema import validate_config
+from uav_torchrl.validation import integer, number_range
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent.parent / "conf")
 PAPER = (
@@ -262,12 +264,26 @@ def run_table2(cfg: DictConfig, out: Path) -> list[dict[str, Any]]:
     return rows
 
 
-@hydra.main(version_base=None, config_path=CONF_DIR, config_name="prediction")
-def main(cfg: DictConfig) -> None:
-    out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
+#: the run keys of conf/prediction.yaml (profile: checked against its profiles by validate)
+PREDICTION_KEYS = {
+    "seed": integer(0),
+    "event_horizon": integer(1),
+    "occlusion_radius": number_range(0),
+}
+
+
+def validate(cfg: DictConfig) -> None:
+    """One ValueError naming the first bad key (run keys, profile, env and predict groups)."""
+    validate_config(cfg, PREDICTION_KEYS)
     if cfg.profile not in cfg.profiles:
         raise ValueError(f"profile={cfg.profile!r}: expected one of {list(cfg.profiles)}")
-    run_table2(cfg, out)
+
+
+@hydra.main(version_base=None, config_path=CONF_DIR, config_name="prediction")
+def main(cfg: DictConfig) -> None:
+    """Hydra entry point: Table 2 / Figure 5 in the run folder."""
+    validate(cfg)
+    run_table2(cfg, Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir))
 
 
 if __name__ == "__main__":

@@ -82,7 +82,7 @@ class TargetPredictorFill(Transform):
         self.refit_every = positive_int("refit_every", refit_every)
         self.fit_pairs = positive_int("fit_pairs", fit_pairs)
         self.learn = learn
-        self.velocity_window = positive_int("velocity_window", velocity_window)
+        self.velocity_window = integer_at_least("predict.velocity_window", velocity_window, minimum=2)  # a line
         if velocity_window > predictor.w + 1:
             raise ValueError(f"predict.velocity_window={velocity_window}: at most w + 1 = {predictor.w + 1}")
         self.accel_window = integer_at_least("predict.accel_window", accel_window, minimum=3)

@@ -59,7 +59,7 @@ class GPAccelerationPredictor:
         self.fixed_lengthscale, self.fixed_noise = lengthscale, noise
         self.learn_subset = positive_int("learn_subset", learn_subset)
         self.learn_iters = positive_int("learn_iters", learn_iters)
-        self.max_train = positive_int("max_train", max_train)
+        self.max_train = positive_int("fit_pairs", max_train)  # the config key
         self.seed = seed
         self.kernel = gpytorch.kernels.ScaleKernel(gpytorch.kernels.RBFKernel())
         self.noise = 1e-2

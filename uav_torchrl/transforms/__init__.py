@@ -47,6 +47,7 @@ def make_state_transforms(
     if not isinstance(norm, bool):
         raise ValueError(f"state.normalise={norm!r}: must be true or false")
     windows = DynamicWindowAverage(cfg["w0"], cfg["d"], cfg["u"], cfg["num_windows"])
+    windows.check_history(env_config.history_length)  # at build time, not at the first step
     history_scale = 1.0 / (env_config.uav_speed * env_config.dt * env_config.history_length) if norm else 1.0
     rho_scale = 1.0 / env_config.fov_radius if norm else 1.0
     if predicted is None:

@@ -96,14 +96,18 @@ class DynamicWindowAverage(_StatelessTransform):
         super().__init__(in_keys=[in_key], out_keys=[out_key])
         self._weights: torch.Tensor | None = None
 
-    def weights(self, history_length: int, dtype: torch.dtype, device: torch.device) -> torch.Tensor:
-        """[num_windows, history_length] averaging matrix (row i: 1 / W(i) on window i's points)."""
+    def check_history(self, history_length: int) -> None:
+        """The windows must fit in the history (Sec 3.1): one ValueError naming ``state.num_windows``."""
         need = sum(self.sizes)
         if need > history_length:
             raise ValueError(
                 f"state.num_windows={self.num_windows}: windows {self.sizes} need {need} history points, "
                 f"the history holds {history_length}"
             )
+
+    def weights(self, history_length: int, dtype: torch.dtype, device: torch.device) -> torch.Tensor:
+        """[num_windows, history_length] averaging matrix (row i: 1 / W(i) on window i's points)."""
+        self.check_history(history_length)
         w = self._weights
         if w is None or w.shape[1] != history_length or w.dtype != dtype or w.device != device:
             w = torch.zeros((self.num_windows, history_length), dtype=dtype, device=device)

@@ -1,0 +1,48 @@
+"""Every entry point's config check in one call (issue 14): its run-key table plus each group it composes
+(env, state, predict, algo). The first bad key gives one ``ValueError('<key>=<value>: why')``, raised before
+any work, so nothing is written; ``tests/test_bad_inputs.py`` holds a bad value for every key."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+from uav_torchrl.algos.factory import check_algo
+from uav_torchrl.algos.schema import validate_algo
+from uav_torchrl.envs import EnvConfig
+from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor, predict_config
+from uav_torchrl.transforms import make_state_transforms
+from uav_torchrl.validation import Check, check_keys
+
+
+def plain_config(cfg: Mapping[str, Any] | DictConfig) -> dict[str, Any]:
+    """A resolved plain dict of ``cfg`` (Hydra's own ``hydra`` node left out)."""
+    if isinstance(cfg, DictConfig):
+        out = OmegaConf.to_container(cfg, resolve=True)
+    else:
+        out = dict(cfg)
+    out.pop("hydra", None)
+    return out  # type: ignore[return-value]
+
+
+def validate_groups(cfg: Mapping[str, Any] | DictConfig) -> EnvConfig | None:
+    """Check the env, state, predict and algo groups that ``cfg`` holds; returns the env config (or None)."""
+    plain = plain_config(cfg)
+    env = EnvConfig.from_any(plain["env"]) if "env" in plain else None
+    if "state" in plain:  # the transforms' own checks (window sizes against the history, frame, ...)
+        make_state_transforms(env or EnvConfig(), plain["state"])
+    if plain.get("predict") is not None:  # builds (does not fit) the predictor and its fill
+        p = predict_config(plain["predict"])
+        make_fill(make_predictor(p), AccelerationDataset(p["w"], p["m"], p["max_episodes"]), p)
+    if isinstance(plain.get("algo"), Mapping):  # (fig7_alpha's `algo` is a run key: a name)
+        check_algo(str(plain["algo"].get("name")))
+        validate_algo(plain["algo"])
+    return env
+
+
+def validate_config(cfg: Mapping[str, Any] | DictConfig, run_keys: Mapping[str, Check]) -> EnvConfig | None:
+    """The run keys of ``run_keys`` first, then the groups (:func:`validate_groups`)."""
+    check_keys(plain_config(cfg), run_keys)
+    return validate_groups(cfg)
