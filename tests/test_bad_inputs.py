@@ -49,6 +49,7 @@ ENV_BAD = {
     "compile_fov": "fast",
     "search_block": -1,
     "search_distance_weight": -0.3,
+    "privileged_blocks": -1,
 }
 STATE_BAD = {"w0": 0, "d": -1, "u": 0, "num_windows": 99, "normalise": "yes", "frame": "polar"}
 PREDICT_BAD = {
@@ -86,6 +87,7 @@ ALGO_BAD = {
     "reward_scale": 0.0,
     "critic_activation": "gelu",
     "critic_layer_norm": "maybe",
+    "critic_privileged": "yes",
     "action_bound": "soft",
     "loss": "sac",
     "policy_delay": 0,

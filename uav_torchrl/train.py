@@ -39,9 +39,11 @@ from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT, buffer_state, load_b
 from uav_torchrl.algos.diagnostics import DIAGNOSTIC_FIELDS, held_out_diagnostics
 from uav_torchrl.algos.factory import (
     OBS,
+    PRIVILEGED,
     bound_stats,
     capture_actions,
     critic_params,
+    critic_privileged,
     loss_parts,
     make_algo_loss,
     sync_critic,
@@ -132,11 +134,15 @@ def validate(cfg: DictConfig) -> None:
     validate_config(cfg, TRAIN_KEYS)
     if cfg.batch_size > cfg.buffer_size:
         raise ValueError(f"batch_size={cfg.batch_size}: larger than buffer_size={cfg.buffer_size}")
+    if critic_privileged(cfg.algo) and not int(cfg.env.privileged_blocks):
+        raise ValueError("algo.critic_privileged=True: needs env.privileged_blocks > 0 (the env emits privileged_obs)")
 
 
-def buffer_keys(n_step: int) -> tuple:
-    """What a stored transition holds: with n-step targets also their length k (``steps_to_next_obs``)."""
-    return BUFFER_KEYS + ((STEPS_KEY,) if n_step > 1 else ())
+def buffer_keys(algo: DictConfig) -> tuple:
+    """What a stored transition holds: with n-step targets also their length k (``steps_to_next_obs``),
+    with an asymmetric critic also ``privileged_obs`` (now and next)."""
+    keys = BUFFER_KEYS + ((STEPS_KEY,) if int(algo.get("n_step", 1)) > 1 else ())
+    return keys + ((PRIVILEGED, ("next", PRIVILEGED)) if critic_privileged(algo) else ())
 
 
 def to_transitions(data: TensorDictBase, algo: DictConfig) -> TensorDictBase:
@@ -145,7 +151,7 @@ def to_transitions(data: TensorDictBase, algo: DictConfig) -> TensorDictBase:
     n_step = int(algo.get("n_step", 1))
     if n_step > 1:
         data = n_step_transitions(data, float(algo.gamma), n_step)
-    return data.reshape(-1).select(*buffer_keys(n_step))
+    return data.reshape(-1).select(*buffer_keys(algo))
 
 
 def collect_demonstrations(env, episodes: int, max_frames: int, algo: DictConfig) -> TensorDictBase:

@@ -19,6 +19,7 @@ seed: ${seed}               # KAN / spline initialisation seed: the run seed
 reward_scale: 1.0            # rewards the critic learns from are multiplied by this (1 = the paper's Table 1 rewards)
 critic_activation: tanh      # critic hidden activation: tanh (torchrl MLP's default, the paper-literal set-up) | relu
 critic_layer_norm: false     # LayerNorm after each critic hidden layer
+critic_privileged: false     # beyond the paper: the critic also reads privileged_obs (needs env.privileged_blocks > 0); the actor never does
 action_bound: clamp          # clamp: zero actor gradient outside [-omega_max, omega_max] | inward: passes it where it points back in
 loss: ddpg                   # ddpg (the paper: TorchRL DDPGLoss) | td3 (TorchRL TD3Loss: two critics, smoothed target; beyond the paper)
 policy_delay: 1              # actor step every this many critic steps (TD3 uses 2)

@@ -38,3 +38,4 @@ compile_fov: false       # torch.compile the per-step FOV kernel: ~1.5x faster s
 # beyond the paper (issue 12, docs/learning.md): a search cue from the information density; 0 = off (the paper)
 search_block: 0          # > 0: emit search_obs = bearing phi_s to the least-visited block of this side (cells)
 search_distance_weight: 0.3  # block score: mean density / uniform + this * distance / size
+privileged_blocks: 0      # > 0 (beyond the paper): emit privileged_obs for an asymmetric critic (algo.critic_privileged)

@@ -17,7 +17,7 @@ from tensordict import TensorDict
 from tensordict.nn import TensorDictModule
 
 from uav_torchrl.algos.checkpoint import TrainedAgent
-from uav_torchrl.algos.factory import OBS, ActionBound, blocked_mask
+from uav_torchrl.algos.factory import OBS, PRIVILEGED, ActionBound, blocked_mask
 from uav_torchrl.baselines.prior import _PriorHeadingRate
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.transforms import feature_names_for, state_feature_names
@@ -87,6 +87,8 @@ def _rollout(
         flags = td[OBS][:, [names.index("obstacle_visible"), names.index("target_visible")]]
         rec["free"].append((flags == 0).all(dim=1))
         rec["heading"].append(td["uav_heading"][:, 0].clone())
+        if PRIVILEGED in td.keys():  # what an asymmetric critic reads beside the state
+            rec.setdefault("privileged", []).append(td[PRIVILEGED].clone())
         alive = alive & ~nxt["done"][:, 0]
         td = nxt
         if not alive.any():
@@ -123,13 +125,15 @@ def held_out_diagnostics(
     out = dict.fromkeys(DIAGNOSTIC_FIELDS, math.nan)
     if int(valid.sum()) >= 2:
         with torch.no_grad():
-            q = _q(critic, rec["obs"][valid].to(dev), rec["action"][valid].to(dev)).cpu()
+            priv = rec["privileged"][valid].to(dev) if "privileged" in rec else None
+            q = _q(critic, rec["obs"][valid].to(dev), rec["action"][valid].to(dev), priv).cpu()
         ret = g[valid]
         out["critic_corr"] = float(torch.corrcoef(torch.stack((q, ret)))[0, 1])
         out["critic_bias"] = float((q - ret).mean()) / reward_scale
         out["critic_rel_bias"] = float((q - ret).mean() / ret.std().clamp(min=1e-9))
     alive = rec["alive"]
     obs, act = rec["obs"][alive], rec["action"][alive]
+    priv = rec["privileged"][alive].to(dev) if "privileged" in rec else None
     omega_max = float(env_config.omega_max)
     raw0 = prior_raw(obs, num_windows, k_p)
     correction = (act[..., :1] - raw0.clamp(-omega_max, omega_max)).squeeze(-1)
@@ -146,7 +150,7 @@ def held_out_diagnostics(
         with torch.no_grad():
             raw = bound.raw(obs)
         a = torch.maximum(torch.minimum(raw, bound.high), bound.low).requires_grad_(True)
-        (dq,) = torch.autograd.grad(_q(critic, obs, a).sum(), a)
+        (dq,) = torch.autograd.grad(_q(critic, obs, a, priv).sum(), a)
         blocked = blocked_mask(raw, bound.low, bound.high, -dq, bound.mode == "inward")
         out["bound_blocked_share"] = float(blocked.float().mean())
     return out
@@ -165,6 +169,10 @@ def compass_r(values: torch.Tensor, heading: torch.Tensor) -> float:
     return math.sqrt(max(0.0, 1.0 - ss_res / ss_tot))
 
 
-def _q(critic: TensorDictModule, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+def _q(
+    critic: TensorDictModule, obs: torch.Tensor, action: torch.Tensor, privileged: torch.Tensor | None = None
+) -> torch.Tensor:
     td = TensorDict({OBS: obs, "action": action}, batch_size=[obs.shape[0]])
+    if privileged is not None:
+        td.set(PRIVILEGED, privileged)
     return critic(td)["state_action_value"].squeeze(-1)

@@ -27,6 +27,7 @@ from uav_torchrl.transforms import feature_names_for, make_state_transforms
 ALGOS = ("ddpg", "kan_ddpg", "kbddpg", "ddpgfd")
 KAN_IMPLS = ("lean", "pykan")  # LeanKAN (vectorised) or pykan's MultKAN itself (the reference)
 OBS = "policy_observation"
+PRIVILEGED = "privileged_obs"  # what an asymmetric critic sees beside OBS (env.privileged_blocks > 0)
 #: hidden activation of the critic (algo.critic_activation); tanh is torchrl MLP's default, which the
 #: paper-literal set-up has always used
 CRITIC_ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU}
@@ -174,8 +175,12 @@ def make_actor(algo: Mapping[str, Any], env: TransformedEnv) -> TensorDictModule
 
 
 def make_critic(algo: Mapping[str, Any], env: TransformedEnv) -> ValueOperator:
-    """Q(s, a): an MLP with 512 hidden units (Sec 4.1) on the state and the action."""
-    n_in = env.observation_spec[OBS].shape[-1] + env.action_spec.shape[-1]
+    """Q(s, a): an MLP with 512 hidden units (Sec 4.1) on the state and the action; with
+    ``algo.critic_privileged`` (beyond the paper) also on the env's ``privileged_obs`` (asymmetric critic)."""
+    obs_keys = [OBS] + ([PRIVILEGED] if critic_privileged(algo) else [])
+    if PRIVILEGED in obs_keys and PRIVILEGED not in env.observation_spec.keys():
+        raise ValueError("algo.critic_privileged=True: the env emits no privileged_obs (set env.privileged_blocks > 0)")
+    n_in = sum(env.observation_spec[k].shape[-1] for k in obs_keys) + env.action_spec.shape[-1]
     cells = [int(c) for c in algo.get("critic_cells", [512, 512])]
     act = str(algo.get("critic_activation", "tanh"))
     if act not in CRITIC_ACTIVATIONS:
@@ -190,10 +195,15 @@ def make_critic(algo: Mapping[str, Any], env: TransformedEnv) -> ValueOperator:
             super().__init__()
             self.net = net
 
-        def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-            return self.net(torch.cat((obs, action), dim=-1))
+        def forward(self, *inputs: torch.Tensor) -> torch.Tensor:  # the obs key(s), then the action
+            return self.net(torch.cat(inputs, dim=-1))
 
-    return ValueOperator(_Q(), in_keys=[OBS, "action"])
+    return ValueOperator(_Q(), in_keys=[*obs_keys, "action"])
+
+
+def critic_privileged(algo: Mapping[str, Any]) -> bool:
+    """Whether the critic also reads ``privileged_obs`` (``algo.critic_privileged``, off in the paper)."""
+    return bool(algo.get("critic_privileged", False))
 
 
 def bound_stats(actor: nn.Module) -> dict[str, float] | None:

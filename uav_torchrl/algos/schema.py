@@ -29,6 +29,7 @@ ALGO_KEYS: dict[str, Check] = {
     "reward_scale": number(0, lo_open=True),
     "critic_activation": choice(*CRITIC_ACTIVATIONS),
     "critic_layer_norm": boolean,
+    "critic_privileged": boolean,
     "action_bound": choice(*BOUNDS),
     "loss": choice(*LOSSES),
     "policy_delay": integer(1),

@@ -57,6 +57,8 @@ class EnvConfig:
     # --- beyond the paper (issue 12): a search cue read from the information density --------------
     search_block: int = 0  # > 0: emit search_obs, the bearing to the least-visited block of this side (cells)
     search_distance_weight: float = 0.3  # block score: mean density / uniform + this * distance / M
+    # --- beyond the paper (issue 12): what an asymmetric critic sees and the actor does not -------------
+    privileged_blocks: int = 0  # > 0: emit privileged_obs (B x B block means of Phi, true target offset, pose, time)
 
     @classmethod
     def from_any(cls, config: EnvConfig | Mapping[str, Any] | None = None, **overrides: Any) -> EnvConfig:
@@ -179,6 +181,8 @@ class EnvConfig:
             bad("search_block", f"must lie in [0, size = {self.size}] (0: off)")
         if number("search_distance_weight") < 0:
             bad("search_distance_weight", "must be non-negative")
+        if not 0 <= number("privileged_blocks", integer=True) <= min(16, self.size):
+            bad("privileged_blocks", f"must lie in [0, {min(16, self.size)}] (0: off)")
 
     @property
     def pad(self) -> int:

@@ -26,6 +26,7 @@ from .geometry import place_separated_centres, random_star_polygons, rasterise_p
 from .raster import render_world
 
 REWARD_TERMS = ("search", "tracking", "loss", "collision")
+PRIVILEGED_EXTRA = 7  # privileged_obs entries before the density blocks: target offset (2), pose (4), time (1)
 _START_CANDIDATES = 16  # candidate start positions drawn per world and round
 _PLACEMENT_ROUNDS = 20  # whole-layout redraws before a world is declared impossible
 
@@ -140,6 +141,8 @@ class UAVSearchTrackEnv(EnvBase):
         }
         self._last: dict[str, torch.Tensor] | None = None
         self._block_pool, self._block_centre = self._search_blocks(m, cfg.search_block, dev)
+        b = cfg.privileged_blocks  # B x B blocks of about M / B cells (the last may be shorter)
+        self._priv_pool = self._search_blocks(m, math.ceil(m / b), dev)[0] if b > 0 else None
         self._make_specs()
         # Lay out every world now: impossible obstacle settings fail here, at construction.
         self._new_worlds(torch.arange(n, device=dev))
@@ -175,6 +178,8 @@ class UAVSearchTrackEnv(EnvBase):
         )
         if cfg.search_block > 0:
             self.observation_spec["search_obs"] = real(1)
+        if cfg.privileged_blocks > 0:
+            self.observation_spec["privileged_obs"] = real(PRIVILEGED_EXTRA + len(self._priv_pool) ** 2)
         if cfg.action_accel:
             low = torch.tensor([-cfg.omega_max, -cfg.accel_max], device=dev).expand(n, 2)
         else:
@@ -510,7 +515,24 @@ class UAVSearchTrackEnv(EnvBase):
         )
         if self.config.search_block > 0:
             td.set("search_obs", self._search_bearing(st["uav_pos"], st["uav_theta"]))
+        if self._priv_pool is not None:
+            td.set("privileged_obs", self._privileged(st))
         return td
+
+    def _privileged(self, st: dict[str, torch.Tensor]) -> torch.Tensor:
+        """privileged_obs [n, 7 + B^2] (beyond the paper, for an asymmetric critic): the true target's offset
+        in the UAV's heading frame / (M / 4), the UAV position / M, cos and sin of its heading, the elapsed
+        share of the episode t / T, and the B x B block means of the density Phi times the map area (1 where
+        Phi is uniform; Sec 3.2), everything the reward depends on that the actor's state leaves out."""
+        m, pool = self._m, self._priv_pool
+        theta = st["uav_theta"]
+        c, s = torch.cos(theta), torch.sin(theta)
+        d = st["tgt_pos"] - st["uav_pos"]
+        body = torch.stack((c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]), dim=1) / (m / 4)
+        blocks = torch.einsum("ax,nxy,by->nab", pool, self._info.density(), pool).flatten(1) * self._info.area
+        t = (st["step"].float() / self.config.max_steps)[:, None]
+        pose = torch.cat((st["uav_pos"] / m, c[:, None], s[:, None], t), dim=1)
+        return torch.cat((body, pose, blocks.float()), dim=1)
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
         n, dev = self.num_envs, self.device
