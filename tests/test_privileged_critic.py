@@ -56,3 +56,19 @@ def test_privileged_critic_reads_it_and_the_actor_does_not():
     assert plain.in_keys == [OBS, "action"]
     with pytest.raises(ValueError, match=r"^algo.critic_privileged=True"):
         make_critic(algo, make_env(EnvConfig(max_steps=20), None, num_envs=1, seed=0))
+
+
+@pytest.mark.parametrize(
+    "over,msg",
+    [
+        ({"algo.critic_privileged": True}, "needs env.privileged_blocks"),
+        ({"algo.critic_privileged": True, "env.privileged_blocks": 2, "algo.loss": "td3"}, "not with algo.loss=td3"),
+    ],
+)
+def test_privileged_critic_cross_checks_are_named(over, msg):
+    from test_train import cfg_for
+
+    from uav_torchrl.train import validate
+
+    with pytest.raises(ValueError, match=rf"^algo.critic_privileged=True: .*{msg}"):
+        validate(cfg_for(**over))

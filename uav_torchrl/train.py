@@ -136,6 +136,10 @@ def validate(cfg: DictConfig) -> None:
         raise ValueError(f"batch_size={cfg.batch_size}: larger than buffer_size={cfg.buffer_size}")
     if critic_privileged(cfg.algo) and not int(cfg.env.privileged_blocks):
         raise ValueError("algo.critic_privileged=True: needs env.privileged_blocks > 0 (the env emits privileged_obs)")
+    if critic_privileged(cfg.algo) and str(cfg.algo.get("loss", "ddpg")) == "td3":
+        raise ValueError(
+            "algo.critic_privileged=True: not with algo.loss=td3 (TorchRL's TD3Loss gives the critic the actor's keys)"
+        )
 
 
 def buffer_keys(algo: DictConfig) -> tuple:
