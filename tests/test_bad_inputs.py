@@ -242,3 +242,18 @@ def test_bad_value_names_key_and_value(entry, key, value):
     message = str(err.value)
     assert re.match(rf"^{re.escape(key)}=", message), message
     assert "\n" not in message.strip()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "module,override", [("uav_torchrl.train", "algo.n_step=0"), ("uav_torchrl.evaluate", "env.k4=big")]
+)
+def test_command_line_bad_value_exits_non_zero_and_writes_nothing(tmp_path, module, override):
+    from conftest import run_module
+
+    out = run_module(module, override, cwd=tmp_path)
+    assert out.returncode != 0
+    key, value = override.split("=")
+    assert f"{key}={value!r}" in out.stderr or f"{key}={value}" in out.stderr, out.stderr[-2000:]
+    written = {p.name for p in tmp_path.iterdir()} - {".hydra", f"{module.split('.')[-1]}.log"}
+    assert not written, written  # Hydra's own config record and log only: no results, no checkpoint
