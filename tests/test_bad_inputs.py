@@ -153,7 +153,15 @@ RUN_BAD = {
         "size_steps": [300, 0],
         "suite_seed": -1,
     },
-    "experiments/diagnose": {"checkpoint": 3, "episodes": 0, "seed": -1, "k_p": float("nan")},
+    "experiments/diagnose": {
+        "checkpoint": 3,
+        "episodes": 0,
+        "seed": -1,
+        "k_p": float("nan"),
+        "grad_pairs": -1,
+        "grad_step": 1.5,
+        "grad_deltas": [],
+    },
     "experiments/report": {"root": "", "out": "", "prefer": [], "strict": "yes"},
 }
 GROUPS = {"env": ENV_BAD, "state": STATE_BAD, "predict": PREDICT_BAD, "algo": ALGO_BAD}

@@ -176,3 +176,75 @@ def _q(
     if privileged is not None:
         td.set(PRIVILEGED, privileged)
     return critic(td)["state_action_value"].squeeze(-1)
+
+
+@torch.no_grad()
+def action_gradient_check(
+    critic: TensorDictModule,
+    agent: TrainedAgent,
+    env_config: EnvConfig,
+    pairs: int = 64,
+    seed: int = 91_000,
+    at_step: int = 100,
+    delta: float = 0.2,
+    gamma: float = 0.99,
+    reward_scale: float = 1.0,
+) -> dict[str, float]:
+    """Does the critic's action gradient point the way the return does (issue 12)? Each of ``pairs`` worlds
+    is flown twice with common random numbers (two copies of one world seed: same map, target and noise
+    draws); the agent's deterministic actor flies both until step ``at_step``, where one copy takes
+    pi(s) + ``delta`` and the other pi(s) - ``delta`` for one step, then the actor again. The Monte-Carlo
+    finite difference (G+ - G-) / (a+ - a-) of the discounted returns from that step estimates dQ^pi/da at
+    pi(s), the direction the DDPG actor update follows; it is compared, pair by pair, with the critic's own
+    (Q(s, a+) - Q(s, a-)) / (a+ - a-). Returns the sign agreement, the correlation and both mean magnitudes
+    (returns scaled by ``reward_scale``, as the critic learnt them), over pairs alive at ``at_step``."""
+    dev = next(critic.parameters()).device
+    env_config = agent.env_config(env_config)
+    seeds = [s for k in range(pairs) for s in (seed + k, seed + k)]
+    env = agent.wrap(UAVSearchTrackEnv(env_config, num_envs=2 * pairs, seed=seed, world_seeds=seeds, device=dev))
+    policy = agent.policy(env_config)
+    sign = torch.tensor([1.0, -1.0], device=dev).repeat(pairs)[:, None]
+    lo, hi = -float(env_config.omega_max), float(env_config.omega_max)
+    td = env.reset()
+    alive = torch.ones(2 * pairs, dtype=torch.bool, device=dev)
+    ret = torch.zeros(2 * pairs, device=dev)
+    start: dict[str, torch.Tensor] = {}
+    for t in range(env_config.max_steps):
+        td = policy(td)
+        if t == at_step:  # the perturbed step: the critic's view of it, then the two actions
+            a = td["action"][:, :1]
+            taken = (a + sign * delta).clamp(lo, hi)
+            start = {"obs": td[OBS].clone(), "taken": taken, "alive": alive.clone()}
+            if PRIVILEGED in td.keys():
+                start["privileged"] = td[PRIVILEGED].clone()
+            action = td["action"].clone()
+            action[:, :1] = taken
+            td.set("action", action)
+        nxt = env.step(td)["next"]
+        if t >= at_step:
+            ret += torch.where(alive, gamma ** (t - at_step) * nxt["reward"][:, 0], 0.0)
+        alive = alive & ~nxt["done"][:, 0]
+        td = nxt
+        if not alive.any():
+            break
+    out = {"grad_pairs": 0.0, "grad_sign_agreement": math.nan, "grad_corr": math.nan}
+    out |= {"grad_mc_abs": math.nan, "grad_critic_abs": math.nan}
+    if not start:
+        return out
+    plus, minus = slice(0, None, 2), slice(1, None, 2)
+    step = start["taken"][plus, 0] - start["taken"][minus, 0]
+    ok = start["alive"][plus] & (step > 0.5 * delta)  # alive at the step, not squeezed by the bound
+    if int(ok.sum()) < 3:
+        return out
+    q = _q(critic, start["obs"], start["taken"], start.get("privileged"))
+    critic_fd = ((q[plus] - q[minus]) / step)[ok]
+    mc_fd = ((ret[plus] - ret[minus]) * reward_scale / step)[ok]
+    moved = mc_fd != 0  # pairs whose returns differ at all (a perturbation can change nothing)
+    out["grad_pairs"] = float(ok.sum())
+    if moved.any():
+        out["grad_sign_agreement"] = float((torch.sign(critic_fd[moved]) == torch.sign(mc_fd[moved])).float().mean())
+    if float(critic_fd.std()) > 0 and float(mc_fd.std()) > 0:
+        out["grad_corr"] = float(torch.corrcoef(torch.stack((critic_fd, mc_fd)))[0, 1])
+    out["grad_mc_abs"] = float(mc_fd.abs().mean())
+    out["grad_critic_abs"] = float(critic_fd.abs().mean())
+    return out

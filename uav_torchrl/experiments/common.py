@@ -131,6 +131,9 @@ EXPERIMENT_KEYS = {
     "root": text,
     "out": text,
     "strict": boolean,
+    "grad_pairs": integer(0),
+    "grad_step": integer(0),
+    "grad_deltas": number_list(1e-3),
 }
 
 

@@ -19,16 +19,27 @@ from uav_torchrl.experiments.common import CONF
 from uav_torchrl.files import atomic_write, strict_json
 
 
-def diagnose(checkpoint: str, env: Any, episodes: int = 16, seed: int = 90_000, k_p: float = 10.0) -> dict[str, Any]:
-    """Held-out and training-log diagnostics of the agent in ``checkpoint`` (see the module docstring)."""
+def diagnose(
+    checkpoint: str,
+    env: Any,
+    episodes: int = 16,
+    seed: int = 90_000,
+    k_p: float = 10.0,
+    grad_pairs: int = 0,
+    grad_step: int = 100,
+    grad_deltas: tuple[float, ...] = (0.05, 0.2, 0.5),
+) -> dict[str, Any]:
+    """Held-out and training-log diagnostics of the agent in ``checkpoint`` (see the module docstring), and
+    with ``grad_pairs`` > 0 the action-gradient check for each perturbation size in ``grad_deltas``."""
     from uav_torchrl.algos import agent_from_checkpoint, load_checkpoint, make_actor, make_critic, make_env
-    from uav_torchrl.algos.diagnostics import held_out_diagnostics
+    from uav_torchrl.algos.diagnostics import action_gradient_check, held_out_diagnostics
     from uav_torchrl.algos.factory import make_algo_loss, sync_critic
     from uav_torchrl.envs import EnvConfig
     from uav_torchrl.train import UPDATE_DIAGNOSTICS
 
-    env_config = EnvConfig.from_any(env)
     state = load_checkpoint(checkpoint, None, key="checkpoint")
+    trained_env = state["config"].get("env") or {}  # an asymmetric critic needs the env's privileged_obs
+    env_config = EnvConfig.from_any(env, privileged_blocks=int(trained_env.get("privileged_blocks", 0)))
     agent = agent_from_checkpoint(checkpoint, env_config)
     cfg = state["config"]
     shell = make_env(env_config, cfg["state"], num_envs=1, seed=0)
@@ -53,6 +64,13 @@ def diagnose(checkpoint: str, env: Any, episodes: int = 16, seed: int = 90_000, 
         windows,
         float(cfg["algo"].get("reward_scale", 1.0)),
     )
+    scale = float(cfg["algo"].get("reward_scale", 1.0))
+    gradient = {
+        f"delta={d:g}": action_gradient_check(
+            critic, agent, env_config, grad_pairs, seed + 1000, grad_step, d, float(cfg["algo"]["gamma"]), scale
+        )
+        for d in (grad_deltas if grad_pairs > 0 else ())
+    }
     rows = list(state["rows"])
 
     def mean(rs: list[dict[str, float]], k: str) -> float:
@@ -63,16 +81,33 @@ def diagnose(checkpoint: str, env: Any, episodes: int = 16, seed: int = 90_000, 
         k: {"first10": mean(rows[:10], k), "last10": mean(rows[-10:], k)}
         for k in (*UPDATE_DIAGNOSTICS, "tracking_steps", "collision", "coverage")
     }
-    return {"checkpoint": checkpoint, "episodes_trained": len(rows), "held_out": held_out, "training_log": log}
+    return {
+        "checkpoint": checkpoint,
+        "episodes_trained": len(rows),
+        "held_out": held_out,
+        "action_gradient": gradient,
+        "training_log": log,
+    }
 
 
 def _main(cfg: DictConfig, out: Path) -> dict[str, Any]:
-    result = diagnose(str(cfg.checkpoint), cfg.env, int(cfg.episodes), int(cfg.seed), float(cfg.k_p))
+    result = diagnose(
+        str(cfg.checkpoint),
+        cfg.env,
+        int(cfg.episodes),
+        int(cfg.seed),
+        float(cfg.k_p),
+        int(cfg.grad_pairs),
+        int(cfg.grad_step),
+        tuple(float(d) for d in cfg.grad_deltas),
+    )
     out.mkdir(parents=True, exist_ok=True)
     atomic_write(out / "diagnostics.json", json.dumps(strict_json(result), indent=2, allow_nan=False))
     print(f"{result['checkpoint']} ({result['episodes_trained']} training episodes)")
     for k, v in result["held_out"].items():
         print(f"  {k:24s} {v:10.4f}")
+    for name, g in result["action_gradient"].items():  # critic's dQ/da against paired Monte-Carlo returns
+        print(f"  action gradient {name:10s} " + "  ".join(f"{k} {v:.3f}" for k, v in g.items()))
     for k, v in result["training_log"].items():
         print(f"  {k:24s} first 10 {v['first10']:10.4f}   last 10 {v['last10']:10.4f}")
     print(f"wrote {out}/diagnostics.json")

@@ -1,0 +1,62 @@
+"""The action-gradient check (issue 12 diagnosis): common random numbers, the finite differences, diagnose."""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from tensordict.nn import TensorDictModule
+from test_learning_keys import ALGO
+
+from uav_torchrl.algos import make_actor, make_env
+from uav_torchrl.algos.checkpoint import TrainedAgent
+from uav_torchrl.algos.diagnostics import action_gradient_check
+from uav_torchrl.algos.factory import OBS
+from uav_torchrl.baselines import PriorPolicy
+from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
+
+CFG = EnvConfig(max_steps=60, size=80, num_obstacles=1)
+
+
+class _LinearQ(torch.nn.Module):
+    """Q(s, a) = slope * a: its finite difference in a is ``slope`` exactly."""
+
+    def __init__(self, slope: float) -> None:
+        super().__init__()
+        self.slope = torch.nn.Parameter(torch.tensor(slope))
+
+    def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        return self.slope * action + 0.0 * obs[..., :1]
+
+
+def test_two_copies_of_a_world_seed_fly_identically():
+    env = UAVSearchTrackEnv(CFG, num_envs=4, seed=0, world_seeds=[7, 7, 9, 9])
+    data = env.rollout(60, PriorPolicy(), break_when_any_done=False)
+    pos = data["next", "uav_position"]
+    assert torch.equal(pos[0], pos[1]) and torch.equal(pos[2], pos[3]) and not torch.equal(pos[0], pos[2])
+
+
+def test_finite_differences_by_hand():
+    shell = make_env(CFG, None, num_envs=1, seed=0)
+    agent = TrainedAgent(make_actor(ALGO, shell), None)
+    critic = TensorDictModule(_LinearQ(3.0), in_keys=[OBS, "action"], out_keys=["state_action_value"])
+    out = action_gradient_check(critic, agent, CFG, pairs=6, seed=5, at_step=10, delta=0.2)
+    assert out["grad_pairs"] >= 3
+    assert math.isclose(out["grad_critic_abs"], 3.0, rel_tol=1e-5)  # (Q(a+) - Q(a-)) / (a+ - a-) = slope
+    assert out["grad_mc_abs"] >= 0 and 0.0 <= out["grad_sign_agreement"] <= 1.0
+    none = action_gradient_check(critic, agent, CFG, pairs=3, seed=5, at_step=10, delta=0.0)
+    assert none["grad_pairs"] == 0  # no perturbation: nothing to compare
+
+
+def test_diagnose_reports_the_gradient_check(tmp_path):
+    from test_train import cfg_for
+
+    from uav_torchrl.experiments.diagnose import diagnose
+    from uav_torchrl.train import train
+
+    over = {"episodes": 1, "env.max_steps": 40, "warmup_frames": 10, "batch_size": 8, "frames_per_batch": 10}
+    over |= {"eval_every": 0, "final_eval_episodes": 0, "progress": False, "use_predictor": False}
+    train(cfg_for(**over), tmp_path)
+    result = diagnose(str(tmp_path / "checkpoint.pt"), {"max_steps": 40}, 2, 0, 10.0, 4, 5, (0.2,))
+    g = result["action_gradient"]["delta=0.2"]
+    assert g["grad_pairs"] >= 1 and g["grad_critic_abs"] >= 0
