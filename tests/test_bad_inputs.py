@@ -135,6 +135,7 @@ RUN_BAD = {
         "video_format": "avi",
         "progress": "maybe",
         "device": "tpu",
+        "compare_start": "yes",
     },
     "rollout": {"num_envs": 0, "seed": -1, "policy": "fly", "k_p": -1.0, "picture": "no"},
     "explain": {"checkpoint": 3, "episodes": 0, "suite_seed": -1, "fit_worlds": 0},

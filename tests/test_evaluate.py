@@ -207,3 +207,37 @@ def test_evaluate_writes_videos_that_read_back(tmp_path, fmt):
         assert (h, width) == (
             (side + bar, side) if fmt == "gif" else (-(-(side + bar) // 16) * 16, -(-side // 16) * 16)
         )
+
+
+def test_compare_start_reproduces_the_training_before_after(tmp_path):
+    import json
+
+    from test_train import cfg_for
+
+    from uav_torchrl.algos import agent_from_checkpoint
+    from uav_torchrl.envs import EnvConfig
+    from uav_torchrl.evaluate import compare_to_start, start_agent_from_checkpoint
+    from uav_torchrl.train import train
+
+    over = {"episodes": 1, "env.max_steps": 40, "warmup_frames": 10, "batch_size": 8, "frames_per_batch": 10}
+    over |= {"eval_every": 0, "final_eval_episodes": 3, "eval_suite_seed": 7, "progress": False}
+    over |= {"algo.actor_delay_frames": 0}
+    train(cfg_for(**over), tmp_path)
+    env_config = EnvConfig(max_steps=40)
+    ck = str(tmp_path / "checkpoint.pt")
+    again = compare_to_start(
+        start_agent_from_checkpoint(ck, env_config), agent_from_checkpoint(ck, env_config), env_config, 3, 7
+    )
+    logged = json.loads((tmp_path / "before_after.json").read_text())
+    for k in ("tracking_steps", "reward"):
+        for part in ("start", "trained"):
+            assert again[k][part]["mean"] == pytest.approx(logged[k][part]["mean"], abs=1e-4)
+
+
+def test_compare_start_needs_a_checkpoint():
+    from test_config import _compose
+
+    from uav_torchrl.evaluate import validate
+
+    with pytest.raises(ValueError, match=r"^compare_start=True: needs checkpoint"):
+        validate(_compose("evaluate", compare_start=True))

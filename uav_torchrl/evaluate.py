@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from pathlib import Path
@@ -146,6 +147,53 @@ def format_table(policy: str, summary: dict[str, dict[str, float]]) -> str:
     return "\n".join(lines)
 
 
+#: metrics compared by the end-of-run evaluation of the starting and the trained actor
+COMPARE_FIELDS = ("tracking_steps", "search_success", "coverage", "collision", "reward")
+
+
+def compare_to_start(
+    start: TrainedAgent, trained: TrainedAgent, env_config: EnvConfig, episodes: int, suite_seed: int
+) -> dict[str, dict[str, Any]]:
+    """Both actors on the same fixed suite (uav_torchrl.evaluate): per metric the mean and 95% interval of
+    each and of the paired per-world difference (trained - start), and a verdict line on tracking steps
+    and collisions (``helped`` needs the difference's interval above 0 and no more collisions)."""
+    _, a = evaluate_policy("start", env_config, episodes, suite_seed=suite_seed, agent=start)
+    _, b = evaluate_policy("trained", env_config, episodes, suite_seed=suite_seed, agent=trained)
+    out: dict[str, dict[str, Any]] = {}
+    for k in COMPARE_FIELDS:
+        out[k] = {"start": mean_ci(a[k]), "trained": mean_ci(b[k]), "difference": mean_ci(b[k] - a[k])}
+    track, coll = out["tracking_steps"]["difference"], out["collision"]["difference"]
+    if track["ci_low"] > 0 and coll["mean"] <= 0:
+        verdict = "helped"
+    elif track["ci_high"] < 0 or coll["ci_low"] > 0:
+        verdict = "hurt"
+    else:
+        verdict = "no clear difference"
+    out["verdict"] = {
+        "text": f"training {verdict}: tracking steps {track['mean']:+.1f} [{track['ci_low']:+.1f}, "
+        f"{track['ci_high']:+.1f}], collision rate {coll['mean']:+.3f} (paired over {episodes} suite worlds, "
+        f"seed {suite_seed})",
+        "helped": verdict == "helped",
+    }
+    return out
+
+
+def start_agent_from_checkpoint(path: str, env_config: EnvConfig) -> TrainedAgent:
+    """The agent a KbDDPG checkpoint started from: the prior compiled into a fresh KAN actor (its extra nodes
+    start at zero output, so it is the prior exactly) behind the checkpoint's GP, for a paired comparison."""
+    from uav_torchrl.algos.checkpoint import load_checkpoint
+    from uav_torchrl.algos.factory import make_actor, make_env
+
+    trained = agent_from_checkpoint(path, env_config)
+    algo = load_checkpoint(path, None, key="checkpoint")["config"]["algo"]
+    if algo.get("name") != "kbddpg":
+        raise ValueError(
+            f"compare_start=true: needs a kbddpg checkpoint (its start is the prior), got {algo.get('name')!r}"
+        )
+    shell = make_env(trained.env_config(env_config), trained.state_config, num_envs=1, seed=0)
+    return dataclasses.replace(trained, actor=make_actor(algo, shell))
+
+
 #: the run keys of conf/evaluate.yaml (env.* keys are EnvConfig's) and their checks
 EVALUATE_KEYS = {
     "policy": choice(*POLICIES),
@@ -160,12 +208,15 @@ EVALUATE_KEYS = {
     "video": integer(0),
     "video_format": choice(*VIDEO_FORMATS),
     "device": device,
+    "compare_start": boolean,
 }
 
 
 def validate(cfg: DictConfig) -> None:
     """One ValueError naming the first bad key, before any work (an unknown env key included)."""
     validate_config(cfg, EVALUATE_KEYS if not cfg.get("checkpoint") else {**EVALUATE_KEYS, "policy": text})
+    if cfg.get("compare_start") and not cfg.get("checkpoint"):
+        raise ValueError("compare_start=True: needs checkpoint=PATH (a kbddpg training checkpoint)")
 
 
 @hydra.main(version_base=None, config_path=CONF_DIR, config_name="evaluate")
@@ -193,7 +244,21 @@ def main(cfg: DictConfig) -> dict[str, Any]:
     )
     write_results(out, name, OmegaConf.to_container(cfg, resolve=True), summary, data)
     print(format_table(name, summary))
-    print(f"wrote {out}/metrics.json and episodes.csv")
+    written = "metrics.json and episodes.csv"
+    if cfg.get("compare_start"):  # the same suite for the start (the prior) and the trained actor, paired
+        trained = agent_from_checkpoint(str(cfg.checkpoint), env_config)
+        start = start_agent_from_checkpoint(str(cfg.checkpoint), env_config)
+        result = compare_to_start(start, trained, env_config, int(cfg.episodes), int(cfg.suite_seed))
+        write_json(out / "before_after.json", result)
+        for k in COMPARE_FIELDS:
+            d = result[k]["difference"]
+            print(
+                f"  start -> trained {k:15s} {result[k]['start']['mean']:9.3f} -> {result[k]['trained']['mean']:9.3f}"
+                f"  (paired {d['mean']:+.3f} [{d['ci_low']:+.3f}, {d['ci_high']:+.3f}])"
+            )
+        print(f"  {result['verdict']['text']}")
+        written += " and before_after.json"
+    print(f"wrote {out}/{written}")
     return summary
 
 

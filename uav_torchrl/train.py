@@ -51,10 +51,10 @@ from uav_torchrl.algos.factory import (
 from uav_torchrl.algos.nstep import STEPS_KEY, n_step_transitions
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
+from uav_torchrl.evaluate import COMPARE_FIELDS, compare_to_start
 from uav_torchrl.files import atomic_torch_save, pyplot, remove_stale_temps, save_figure, write_json
 from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor, predict_config
 from uav_torchrl.schema import validate_config
-from uav_torchrl.stats import mean_ci
 from uav_torchrl.validation import (
     Check,
     boolean,
@@ -233,39 +233,6 @@ def update(
         "actor_grad_norm": grad_norm,
         "zero_grad_share": stats["blocked"] if stats is not None and train_actor else math.nan,
     }
-
-
-#: metrics compared by the end-of-run evaluation of the starting and the trained actor
-COMPARE_FIELDS = ("tracking_steps", "search_success", "coverage", "collision", "reward")
-
-
-def compare_to_start(
-    start: TrainedAgent, trained: TrainedAgent, env_config: EnvConfig, episodes: int, suite_seed: int
-) -> dict[str, dict[str, Any]]:
-    """Both actors on the same fixed suite (uav_torchrl.evaluate): per metric the mean and 95% interval of
-    each and of the paired per-world difference (trained - start), and a verdict line on tracking steps
-    and collisions (``helped`` needs the difference's interval above 0 and no more collisions)."""
-    from uav_torchrl.evaluate import evaluate_policy
-
-    _, a = evaluate_policy("start", env_config, episodes, suite_seed=suite_seed, agent=start)
-    _, b = evaluate_policy("trained", env_config, episodes, suite_seed=suite_seed, agent=trained)
-    out: dict[str, dict[str, Any]] = {}
-    for k in COMPARE_FIELDS:
-        out[k] = {"start": mean_ci(a[k]), "trained": mean_ci(b[k]), "difference": mean_ci(b[k] - a[k])}
-    track, coll = out["tracking_steps"]["difference"], out["collision"]["difference"]
-    if track["ci_low"] > 0 and coll["mean"] <= 0:
-        verdict = "helped"
-    elif track["ci_high"] < 0 or coll["ci_low"] > 0:
-        verdict = "hurt"
-    else:
-        verdict = "no clear difference"
-    out["verdict"] = {
-        "text": f"training {verdict}: tracking steps {track['mean']:+.1f} [{track['ci_low']:+.1f}, "
-        f"{track['ci_high']:+.1f}], collision rate {coll['mean']:+.3f} (paired over {episodes} suite worlds, "
-        f"seed {suite_seed})",
-        "helped": verdict == "helped",
-    }
-    return out
 
 
 def make_logger(cfg: DictConfig, out: Path):
