@@ -154,11 +154,19 @@ COMPARE_FIELDS = ("tracking_steps", "search_success", "coverage", "collision", "
 def compare_to_start(
     start: TrainedAgent, trained: TrainedAgent, env_config: EnvConfig, episodes: int, suite_seed: int
 ) -> dict[str, dict[str, Any]]:
-    """Both actors on the same fixed suite (uav_torchrl.evaluate): per metric the mean and 95% interval of
-    each and of the paired per-world difference (trained - start), and a verdict line on tracking steps
-    and collisions (``helped`` needs the difference's interval above 0 and no more collisions)."""
+    """Both actors on the same fixed suite (uav_torchrl.evaluate), compared by :func:`paired_comparison`."""
     _, a = evaluate_policy("start", env_config, episodes, suite_seed=suite_seed, agent=start)
     _, b = evaluate_policy("trained", env_config, episodes, suite_seed=suite_seed, agent=trained)
+    return paired_comparison(a, b, episodes, suite_seed)
+
+
+def paired_comparison(
+    a: dict[str, torch.Tensor], b: dict[str, torch.Tensor], episodes: int, suite_seed: int
+) -> dict[str, dict[str, Any]]:
+    """Per-episode metrics of the start (``a``) and the trained actor (``b``) on the same suite worlds: per
+    metric the mean and 95% interval of each and of the paired per-world difference (trained - start), and
+    a verdict line on tracking steps and collisions (``helped`` needs the difference's interval above 0
+    and no more collisions)."""
     out: dict[str, dict[str, Any]] = {}
     for k in COMPARE_FIELDS:
         out[k] = {"start": mean_ci(a[k]), "trained": mean_ci(b[k]), "difference": mean_ci(b[k] - a[k])}
@@ -178,13 +186,15 @@ def compare_to_start(
     return out
 
 
-def start_agent_from_checkpoint(path: str, env_config: EnvConfig) -> TrainedAgent:
+def start_agent_from_checkpoint(path: str, env_config: EnvConfig, trained: TrainedAgent | None = None) -> TrainedAgent:
     """The agent a KbDDPG checkpoint started from: the prior compiled into a fresh KAN actor (its extra nodes
-    start at zero output, so it is the prior exactly) behind the checkpoint's GP, for a paired comparison."""
+    start at zero output, so it is the prior exactly) behind the checkpoint's GP, for a paired comparison.
+    ``trained``: the checkpoint's agent when the caller has already loaded it."""
     from uav_torchrl.algos.checkpoint import load_checkpoint
     from uav_torchrl.algos.factory import make_actor, make_env
 
-    trained = agent_from_checkpoint(path, env_config)
+    if trained is None:
+        trained = agent_from_checkpoint(path, env_config)
     algo = load_checkpoint(path, None, key="checkpoint")["config"]["algo"]
     if algo.get("name") != "kbddpg":
         raise ValueError(
@@ -226,6 +236,8 @@ def main(cfg: DictConfig) -> dict[str, Any]:
     out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
     env_config = EnvConfig.from_any(cfg.env)
     name = "checkpoint" if cfg.get("checkpoint") else str(cfg.policy)
+    agent = agent_from_checkpoint(str(cfg.checkpoint), env_config) if cfg.get("checkpoint") else None
+    device = resolve_device("device", cfg.get("device", "cpu"))
     summary, data = evaluate_policy(
         name,
         env_config,
@@ -237,8 +249,8 @@ def main(cfg: DictConfig) -> dict[str, Any]:
         picture_dir=out,
         pictures=int(cfg.pictures),
         progress=bool(cfg.progress),
-        checkpoint=cfg.get("checkpoint"),
-        device=resolve_device("device", cfg.get("device", "cpu")),
+        agent=agent,
+        device=device,
         videos=int(cfg.get("video", 0)),
         video_format=str(cfg.get("video_format", "mp4")),
     )
@@ -246,9 +258,17 @@ def main(cfg: DictConfig) -> dict[str, Any]:
     print(format_table(name, summary))
     written = "metrics.json and episodes.csv"
     if cfg.get("compare_start"):  # the same suite for the start (the prior) and the trained actor, paired
-        trained = agent_from_checkpoint(str(cfg.checkpoint), env_config)
-        start = start_agent_from_checkpoint(str(cfg.checkpoint), env_config)
-        result = compare_to_start(start, trained, env_config, int(cfg.episodes), int(cfg.suite_seed))
+        start = start_agent_from_checkpoint(str(cfg.checkpoint), env_config, agent)
+        _, start_data = evaluate_policy(
+            "start",
+            env_config,
+            cfg.episodes,
+            cfg.batch_size,
+            suite_seed=int(cfg.suite_seed),
+            agent=start,
+            device=device,
+        )  # the trained side is the evaluation above: same worlds for any batch_size
+        result = paired_comparison(start_data, data, int(cfg.episodes), int(cfg.suite_seed))
         write_json(out / "before_after.json", result)
         for k in COMPARE_FIELDS:
             d = result[k]["difference"]
