@@ -44,5 +44,6 @@ def validate_groups(cfg: Mapping[str, Any] | DictConfig) -> EnvConfig | None:
 
 def validate_config(cfg: Mapping[str, Any] | DictConfig, run_keys: Mapping[str, Check]) -> EnvConfig | None:
     """The run keys of ``run_keys`` first, then the groups (:func:`validate_groups`)."""
-    check_keys(plain_config(cfg), run_keys)
-    return validate_groups(cfg)
+    plain = plain_config(cfg)  # resolved once for both
+    check_keys(plain, run_keys)
+    return validate_groups(plain)

@@ -11,6 +11,7 @@ gradient norm, blocked share, mean Q) are logged by ``uav_torchrl.train.update``
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import torch
 from tensordict import TensorDict
@@ -63,14 +64,26 @@ def prior_action(obs: torch.Tensor, num_windows: int, k_p: float, omega_max: flo
     return prior_raw(obs, num_windows, k_p).clamp(-omega_max, omega_max)
 
 
+def _agent_env(
+    agent: TrainedAgent,
+    env_config: EnvConfig,
+    worlds: int,
+    seed: int,
+    device: str | torch.device,
+    world_seeds: list[int] | None = None,
+) -> tuple[EnvConfig, Any, Any]:
+    """The agent's env config, its env (with the GP fill it was trained with) and its policy."""
+    env_config = agent.env_config(env_config)
+    base = UAVSearchTrackEnv(env_config, num_envs=worlds, seed=seed, world_seeds=world_seeds, device=device)
+    return env_config, agent.wrap(base), agent.policy(env_config)
+
+
 @torch.no_grad()
 def _rollout(
     agent: TrainedAgent, env_config: EnvConfig, episodes: int, seed: int, device: str | torch.device = "cpu"
 ) -> dict[str, torch.Tensor]:
     """One episode per world of the deterministic actor: states, actions, rewards, masks ([T, n, ...], on the CPU)."""
-    env_config = agent.env_config(env_config)
-    env = agent.wrap(UAVSearchTrackEnv(env_config, num_envs=episodes, seed=seed, device=device))
-    policy = agent.policy(env_config)
+    env_config, env, policy = _agent_env(agent, env_config, episodes, seed, device)
     td = env.reset()
     alive = torch.ones(episodes, dtype=torch.bool, device=env.device)
     keys = ("obs", "action", "reward", "alive", "terminated", "free", "heading")
@@ -199,10 +212,8 @@ def action_gradient_check(
     (Q(s, a+) - Q(s, a-)) / (a+ - a-). Returns the sign agreement, the correlation and both mean magnitudes
     (returns scaled by ``reward_scale``, as the critic learnt them), over pairs alive at ``at_step``."""
     dev = next(critic.parameters()).device
-    env_config = agent.env_config(env_config)
     seeds = [s for k in range(pairs) for s in (seed + k, seed + k)]
-    env = agent.wrap(UAVSearchTrackEnv(env_config, num_envs=2 * pairs, seed=seed, world_seeds=seeds, device=dev))
-    policy = agent.policy(env_config)
+    env_config, env, policy = _agent_env(agent, env_config, 2 * pairs, seed, dev, seeds)
     sign = torch.tensor([1.0, -1.0], device=dev).repeat(pairs)[:, None]
     lo, hi = -float(env_config.omega_max), float(env_config.omega_max)
     td = env.reset()
