@@ -162,6 +162,7 @@ RUN_BAD = {
         "grad_pairs": -1,
         "grad_step": 1.5,
         "grad_deltas": [],
+        "grad_repeats": 0,
     },
     "experiments/report": {"root": "", "out": "", "prefer": [], "strict": "yes"},
 }

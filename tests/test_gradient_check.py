@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import pytest
 import torch
 from tensordict.nn import TensorDictModule
 from test_learning_keys import ALGO
@@ -60,3 +61,43 @@ def test_diagnose_reports_the_gradient_check(tmp_path):
     result = diagnose(str(tmp_path / "checkpoint.pt"), {"max_steps": 40}, 2, 0, 10.0, 4, 5, (0.2,))
     g = result["action_gradient"]["delta=0.2"]
     assert g["grad_pairs"] >= 1 and g["grad_critic_abs"] >= 0
+
+
+def test_repeat_reliability_by_hand():
+    from uav_torchrl.algos.diagnostics import repeat_reliability
+
+    x = torch.tensor([[1.0, 2.0], [3.0, 1.0], [5.0, 6.0], [0.0, 1.0]])
+    a, b = x[:, 0] - x[:, 0].mean(), x[:, 1] - x[:, 1].mean()
+    cov = float((a * b).sum() / 3)
+    var = float(((a * a).sum() / 3 + (b * b).sum() / 3) / 2)
+    assert math.isclose(repeat_reliability(x), cov / var, rel_tol=1e-6)
+    same = torch.tensor([[1.0, 1.0], [2.0, 2.0], [4.0, 4.0]])
+    assert math.isclose(repeat_reliability(same), 1.0, rel_tol=1e-9)  # repetitions agree: all signal
+    assert math.isnan(repeat_reliability(x[:, :1]))  # one repetition: nothing to compare
+
+
+def test_reseed_worlds_gives_common_or_fresh_random_numbers():
+    env = UAVSearchTrackEnv(CFG, num_envs=3, seed=0, world_seeds=[7, 7, 7])
+    env.reset()
+    policy = PriorPolicy()
+    td = env.rollout(10, policy, break_when_any_done=False, auto_reset=False, tensordict=env.reset())
+    env.reseed_worlds([1, 1, 2])  # worlds 0 and 1 keep sharing their future, world 2 gets its own
+    later = env.rollout(40, policy, break_when_any_done=False, auto_reset=False, tensordict=td[..., -1]["next"])
+    pos = later["next", "target_position"]  # the target's random walk follows the world's generator
+    assert torch.equal(pos[0], pos[1]) and not torch.equal(pos[0], pos[2])
+    with pytest.raises(ValueError, match="seeds"):
+        env.reseed_worlds([1, 2])
+    with pytest.raises(ValueError, match="world_seeds"):
+        UAVSearchTrackEnv(CFG, num_envs=2, seed=0).reseed_worlds([1, 2])
+
+
+def test_repeats_report_the_reliability_of_the_slope():
+    shell = make_env(CFG, None, num_envs=1, seed=0)
+    agent = TrainedAgent(make_actor(ALGO, shell), None)
+    critic = TensorDictModule(_LinearQ(3.0), in_keys=[OBS, "action"], out_keys=["state_action_value"])
+    one = action_gradient_check(critic, agent, CFG, pairs=6, seed=5, at_step=10, delta=0.2)
+    two = action_gradient_check(critic, agent, CFG, pairs=6, seed=5, at_step=10, delta=0.2, repeats=2)
+    assert math.isnan(one["grad_mc_reliability"]) and two["grad_pairs"] == one["grad_pairs"]
+    assert math.isclose(two["grad_critic_abs"], 3.0, rel_tol=1e-5)  # the critic sees the same states
+    assert two["grad_mc_reliability"] <= 1.0 + 1e-9
+    assert 0.0 <= two["grad_corr_ceiling"] <= 1.0 or math.isnan(two["grad_corr_ceiling"])

@@ -10,6 +10,7 @@ k_p: 10.0               # the prior policy's avoidance coefficient, for |pi - pi
 grad_pairs: 128         # action-gradient check: paired worlds (two copies of one seed, common random numbers); 0 = off
 grad_step: 100          # the step at which one copy takes pi(s) + delta, the other pi(s) - delta
 grad_deltas: [0.05, 0.2, 0.5]   # perturbation sizes (rad/step); the check runs once per size
+grad_repeats: 2         # futures per pair from the perturbed step (fresh common random numbers each): > 1 measures how much of the Monte-Carlo slope is signal
 hydra:
   job:
     name: diagnose

@@ -191,6 +191,19 @@ def _q(
     return critic(td)["state_action_value"].squeeze(-1)
 
 
+def repeat_reliability(samples: torch.Tensor) -> float:
+    """Share of the variance of ``samples`` [n, R] (R >= 2 repetitions of one quantity for each of n items)
+    that the items share across repetitions: mean covariance of distinct repetition pairs over their mean
+    variance (for R = 2 the split-half correlation). 1: the repetitions agree; 0: pure noise."""
+    n, reps = samples.shape
+    if reps < 2 or n < 3:
+        return math.nan
+    c = torch.cov(samples.T.double())
+    var = float(c.diagonal().mean())
+    between = float((c.sum() - c.diagonal().sum()) / (reps * (reps - 1)))
+    return between / var if var > 0 else math.nan
+
+
 @torch.no_grad()
 def action_gradient_check(
     critic: TensorDictModule,
@@ -202,6 +215,7 @@ def action_gradient_check(
     delta: float = 0.2,
     gamma: float = 0.99,
     reward_scale: float = 1.0,
+    repeats: int = 1,
 ) -> dict[str, float]:
     """Does the critic's action gradient point the way the return does (issue 12)? Each of ``pairs`` worlds
     is flown twice with common random numbers (two copies of one world seed: same map, target and noise
@@ -210,15 +224,25 @@ def action_gradient_check(
     finite difference (G+ - G-) / (a+ - a-) of the discounted returns from that step estimates dQ^pi/da at
     pi(s), the direction the DDPG actor update follows; it is compared, pair by pair, with the critic's own
     (Q(s, a+) - Q(s, a-)) / (a+ - a-). Returns the sign agreement, the correlation and both mean magnitudes
-    (returns scaled by ``reward_scale``, as the critic learnt them), over pairs alive at ``at_step``."""
+    (returns scaled by ``reward_scale``, as the critic learnt them), over pairs alive at ``at_step``.
+
+    ``repeats`` > 1 flies each pair that many times from the same state at ``at_step``, each repetition with
+    its own common random numbers from that step on (`reseed_worlds`); the Monte-Carlo slope is their mean,
+    ``grad_mc_reliability`` (:func:`repeat_reliability`) the share of a single slope's variance that is the
+    state's expected slope rather than the noise of one future, and ``grad_corr_ceiling`` the correlation a
+    perfect critic's slope would have with the mean of ``repeats`` samples (Spearman-Brown)."""
     dev = next(critic.parameters()).device
-    seeds = [s for k in range(pairs) for s in (seed + k, seed + k)]
-    env_config, env, policy = _agent_env(agent, env_config, 2 * pairs, seed, dev, seeds)
-    sign = torch.tensor([1.0, -1.0], device=dev).repeat(pairs)[:, None]
+    copies = 2 * repeats
+    seeds = [seed + k for k in range(pairs) for _ in range(copies)]
+    env_config, env, policy = _agent_env(agent, env_config, copies * pairs, seed, dev, seeds)
+    base = getattr(env, "base_env", env)
+    # fresh common random numbers per (pair, repetition), shared by its +/- copies
+    reseeds = [(seed + 1) * 1_000_003 + i // 2 for i in range(copies * pairs)]
+    sign = torch.tensor([1.0, -1.0], device=dev).repeat(pairs * repeats)[:, None]
     lo, hi = -float(env_config.omega_max), float(env_config.omega_max)
     td = env.reset()
-    alive = torch.ones(2 * pairs, dtype=torch.bool, device=dev)
-    ret = torch.zeros(2 * pairs, device=dev)
+    alive = torch.ones(copies * pairs, dtype=torch.bool, device=dev)
+    ret = torch.zeros(copies * pairs, device=dev)
     start: dict[str, torch.Tensor] = {}
     for t in range(env_config.max_steps):
         td = policy(td)
@@ -231,6 +255,8 @@ def action_gradient_check(
             action = td["action"].clone()
             action[:, :1] = taken
             td.set("action", action)
+            if repeats > 1:
+                base.reseed_worlds(reseeds)
         nxt = env.step(td)["next"]
         if t >= at_step:
             ret += torch.where(alive, gamma ** (t - at_step) * nxt["reward"][:, 0], 0.0)
@@ -240,8 +266,34 @@ def action_gradient_check(
             break
     out = {"grad_pairs": 0.0, "grad_sign_agreement": math.nan, "grad_corr": math.nan}
     out |= {"grad_mc_abs": math.nan, "grad_critic_abs": math.nan}
+    out |= {"grad_mc_reliability": math.nan, "grad_corr_ceiling": math.nan}
     if not start:
         return out
+    plus, minus = slice(0, None, 2), slice(1, None, 2)
+    step = (start["taken"][plus, 0] - start["taken"][minus, 0]).reshape(pairs, repeats)
+    # alive at the step, not squeezed by the bound (every repetition shares the state, hence the step)
+    ok = start["alive"][plus].reshape(pairs, repeats).all(dim=1) & (step[:, 0] > 0.5 * delta)
+    if int(ok.sum()) < 3:
+        return out
+    first = slice(0, None, copies), slice(1, None, copies)  # the +/- copies of each pair's repetition 0
+    q = _q(critic, start["obs"], start["taken"], start.get("privileged"))
+    critic_fd = ((q[first[0]] - q[first[1]]) / step[:, 0])[ok]
+    mc_all = ((ret[plus] - ret[minus]).reshape(pairs, repeats) * reward_scale / step)[ok]
+    mc_fd = mc_all.mean(dim=1)
+    moved = mc_fd != 0  # pairs whose returns differ at all (a perturbation can change nothing)
+    out["grad_pairs"] = float(ok.sum())
+    if moved.any():
+        out["grad_sign_agreement"] = float((torch.sign(critic_fd[moved]) == torch.sign(mc_fd[moved])).float().mean())
+    if float(critic_fd.std()) > 0 and float(mc_fd.std()) > 0:
+        out["grad_corr"] = float(torch.corrcoef(torch.stack((critic_fd, mc_fd)))[0, 1])
+    out["grad_mc_abs"] = float(mc_all.abs().mean())
+    out["grad_critic_abs"] = float(critic_fd.abs().mean())
+    if repeats > 1:
+        rho = repeat_reliability(mc_all)
+        out["grad_mc_reliability"] = rho
+        if not math.isnan(rho):
+            out["grad_corr_ceiling"] = math.sqrt(max(repeats * rho / (1 + (repeats - 1) * rho), 0.0))
+    return out
     plus, minus = slice(0, None, 2), slice(1, None, 2)
     step = start["taken"][plus, 0] - start["taken"][minus, 0]
     ok = start["alive"][plus] & (step > 0.5 * delta)  # alive at the step, not squeezed by the bound

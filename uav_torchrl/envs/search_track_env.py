@@ -194,6 +194,18 @@ class UAVSearchTrackEnv(EnvBase):
             seed = int(torch.empty((), dtype=torch.int64).random_().item())
         self._generator.manual_seed(int(seed) % (2**63))
 
+    def reseed_worlds(self, seeds: Sequence[int]) -> None:
+        """Restart each world's own generator from ``seeds[i]`` mid-episode (common random numbers from here
+        on for worlds given one seed, fresh ones for worlds given another; the action-gradient check's
+        repetitions). Only for an env built with ``world_seeds``."""
+        if self._world_gens is None:
+            raise ValueError("reseed_worlds: the env has no per-world generators (build it with world_seeds)")
+        seeds = list(seeds)
+        if len(seeds) != self.num_envs or not all(isinstance(x, int) and not isinstance(x, bool) for x in seeds):
+            raise ValueError(f"seeds: expected {self.num_envs} integers (one per world), got {seeds!r}")
+        for g, x in zip(self._world_gens, seeds, strict=True):
+            g.manual_seed(x % (2**63))
+
     # ------------------------------------------------------------------ random draws
     def _draw(self, fn: Any, shape: tuple[int, ...], worlds: torch.Tensor | None) -> torch.Tensor:
         """``fn(shape, generator)`` for the worlds ``worlds`` (None: all), from the shared generator, or

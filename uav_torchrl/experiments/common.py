@@ -134,6 +134,7 @@ EXPERIMENT_KEYS = {
     "grad_pairs": integer(0),
     "grad_step": integer(0),
     "grad_deltas": number_list(1e-3),
+    "grad_repeats": integer(1),
 }
 
 

@@ -28,9 +28,11 @@ def diagnose(
     grad_pairs: int = 0,
     grad_step: int = 100,
     grad_deltas: tuple[float, ...] = (0.05, 0.2, 0.5),
+    grad_repeats: int = 1,
 ) -> dict[str, Any]:
     """Held-out and training-log diagnostics of the agent in ``checkpoint`` (see the module docstring), and
-    with ``grad_pairs`` > 0 the action-gradient check for each perturbation size in ``grad_deltas``."""
+    with ``grad_pairs`` > 0 the action-gradient check for each perturbation size in ``grad_deltas``
+    (``grad_repeats`` futures per pair: > 1 also measures how much of the Monte-Carlo slope is signal)."""
     from uav_torchrl.algos import agent_from_checkpoint, load_checkpoint, make_actor, make_critic, make_env
     from uav_torchrl.algos.diagnostics import action_gradient_check, held_out_diagnostics
     from uav_torchrl.algos.factory import make_algo_loss, sync_critic
@@ -67,7 +69,16 @@ def diagnose(
     scale = float(cfg["algo"].get("reward_scale", 1.0))
     gradient = {
         f"delta={d:g}": action_gradient_check(
-            critic, agent, env_config, grad_pairs, seed + 1000, grad_step, d, float(cfg["algo"]["gamma"]), scale
+            critic,
+            agent,
+            env_config,
+            grad_pairs,
+            seed + 1000,
+            grad_step,
+            d,
+            float(cfg["algo"]["gamma"]),
+            scale,
+            grad_repeats,
         )
         for d in (grad_deltas if grad_pairs > 0 else ())
     }
@@ -100,6 +111,7 @@ def _main(cfg: DictConfig, out: Path) -> dict[str, Any]:
         int(cfg.grad_pairs),
         int(cfg.grad_step),
         tuple(float(d) for d in cfg.grad_deltas),
+        int(cfg.grad_repeats),
     )
     out.mkdir(parents=True, exist_ok=True)
     atomic_write(out / "diagnostics.json", json.dumps(strict_json(result), indent=2, allow_nan=False))
