@@ -50,6 +50,8 @@ ENV_BAD = {
     "search_block": -1,
     "search_distance_weight": -0.3,
     "privileged_blocks": -1,
+    "density_patch": 16,
+    "density_patch_span": 0.0,
 }
 STATE_BAD = {"w0": 0, "d": -1, "u": 0, "num_windows": 99, "normalise": "yes", "frame": "polar"}
 PREDICT_BAD = {

@@ -170,7 +170,7 @@ def explain(
     half = rec["alive"].clone()
     half[:, fit_worlds:] = False  # fit on the first worlds' states, check on the others
     fit_states, check_states = rec["obs"][half], rec["obs"][rec["alive"] & ~half]
-    names = feature_names_for(obs.shape[-1])
+    names = feature_names_for(obs.shape[-1], env_config.density_patch**2)
     pick = torch.randperm(len(fit_states), generator=torch.Generator().manual_seed(0))[:MAX_FIT_STATES]
     edges = symbolic_fit(model, fit_states[pick])
     expr = formula_of(model, names)

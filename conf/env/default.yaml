@@ -39,3 +39,6 @@ compile_fov: false       # torch.compile the per-step FOV kernel: ~1.5x faster s
 search_block: 0          # > 0: emit search_obs = bearing phi_s to the least-visited block of this side (cells)
 search_distance_weight: 0.3  # block score: mean density / uniform + this * distance / size
 privileged_blocks: 0      # > 0 (beyond the paper): emit privileged_obs for an asymmetric critic (algo.critic_privileged)
+# beyond the paper (issue 12, session 5): the local information density in the actor's state; 0 = off (the paper)
+density_patch: 0          # K > 0: emit density_obs, Phi * A / (1 + Phi * A) on a K x K body-frame grid; state entries d_0 ..
+density_patch_span: 2.0   # the grid spans +- this many FOV radii ahead/behind and left/right

@@ -153,7 +153,8 @@ def make_actor(algo: Mapping[str, Any], env: TransformedEnv) -> TensorDictModule
         cells = [int(c) for c in algo.get("actor_cells", [256, 256])]
         net: nn.Module = _TanhScale(MLP(in_features=n_obs, out_features=n_act, num_cells=cells), low, high)
     else:
-        names = feature_names_for(n_obs)
+        base_config = getattr(getattr(env, "base_env", None), "config", None)
+        names = feature_names_for(n_obs, int(getattr(base_config, "density_patch", 0)) ** 2)
         if name == "kbddpg":
             kan = build_prior_kan(
                 str(algo["prior"]), names, extra_nodes=int(algo["extra_nodes"]), seed=int(algo.get("seed", 0))

@@ -59,6 +59,9 @@ class EnvConfig:
     search_distance_weight: float = 0.3  # block score: mean density / uniform + this * distance / M
     # --- beyond the paper (issue 12): what an asymmetric critic sees and the actor does not -------------
     privileged_blocks: int = 0  # > 0: emit privileged_obs (B x B block means of Phi, true target offset, pose, time)
+    # --- beyond the paper (issue 12, session 5): the local information density in the actor's state -----
+    density_patch: int = 0  # K > 0: emit density_obs, Phi sampled on a K x K grid in the UAV's body frame
+    density_patch_span: float = 2.0  # the grid spans +- this many FOV radii ahead/behind and left/right
 
     @classmethod
     def from_any(cls, config: EnvConfig | Mapping[str, Any] | None = None, **overrides: Any) -> EnvConfig:
@@ -183,6 +186,10 @@ class EnvConfig:
             bad("search_distance_weight", "must be non-negative")
         if not 0 <= number("privileged_blocks", integer=True) <= min(16, self.size):
             bad("privileged_blocks", f"must lie in [0, {min(16, self.size)}] (0: off)")
+        if not 0 <= number("density_patch", integer=True) <= 15:
+            bad("density_patch", "must lie in [0, 15] (0: off)")
+        if number("density_patch_span") <= 0:
+            bad("density_patch_span", "must be positive (FOV radii)")
 
     @property
     def pad(self) -> int:

@@ -178,6 +178,8 @@ class UAVSearchTrackEnv(EnvBase):
         )
         if cfg.search_block > 0:
             self.observation_spec["search_obs"] = real(1)
+        if cfg.density_patch > 0:
+            self.observation_spec["density_obs"] = real(cfg.density_patch**2)
         if cfg.privileged_blocks > 0:
             self.observation_spec["privileged_obs"] = real(PRIVILEGED_EXTRA + len(self._priv_pool) ** 2)
         if cfg.action_accel:
@@ -527,9 +529,31 @@ class UAVSearchTrackEnv(EnvBase):
         )
         if self.config.search_block > 0:
             td.set("search_obs", self._search_bearing(st["uav_pos"], st["uav_theta"]))
+        if self.config.density_patch > 0:
+            td.set("density_obs", self._density_patch(st["uav_pos"], st["uav_theta"]))
         if self._priv_pool is not None:
             td.set("privileged_obs", self._privileged(st))
         return td
+
+    def _density_patch(self, pos: torch.Tensor, theta: torch.Tensor) -> torch.Tensor:
+        """density_obs [n, K^2] (beyond the paper): Phi * A / (1 + Phi * A) at the cells nearest a K x K grid of
+        points in the UAV's body frame (rows: ahead from -span R to +span R; columns: left to right), 1 outside
+        the map. Phi * A is 1 where Phi is uniform and large where the FOV has just been (Sec 3.2), so the patch
+        says which way the FOV would sweep cells not seen for long: what the search reward's action slope
+        depends on and the paper's state leaves out."""
+        cfg, m = self.config, self._m
+        k, reach = cfg.density_patch, float(cfg.density_patch_span * cfg.fov_radius)
+        off = torch.linspace(reach, -reach, k, device=pos.device) if k > 1 else torch.zeros(1, device=pos.device)
+        ahead, left = (x.flatten() for x in torch.meshgrid(off, off, indexing="ij"))
+        c, s = torch.cos(theta)[:, None], torch.sin(theta)[:, None]
+        x = pos[:, 0, None] + ahead * c - left * s
+        y = pos[:, 1, None] + ahead * s + left * c
+        inside = (x >= 0) & (x <= m - 1) & (y >= 0) & (y <= m - 1)
+        xi, yi = x.round().clamp(0, m - 1).long(), y.round().clamp(0, m - 1).long()
+        worlds = torch.arange(len(theta), device=pos.device)[:, None]
+        info = self._info  # only the K^2 cells: Phi = scale * q (the full map would be O(M^2) per step)
+        v = (info.scale[:, None] * info.inner()[worlds, xi, yi] * info.area).float()
+        return torch.where(inside, v / (1 + v), torch.ones_like(v))
 
     def _privileged(self, st: dict[str, torch.Tensor]) -> torch.Tensor:
         """privileged_obs [n, 7 + B^2] (beyond the paper, for an asymmetric critic): the true target's offset

@@ -56,7 +56,12 @@ def make_state_transforms(
     keys: tuple[str, ...] = ("h_s", "obstacle_obs", "target_obs", "obstacle_visible", flag)
     if env_config.search_block > 0:  # beyond the paper: the env's search cue phi_s ends the state
         keys += ("search_obs",)
-    policy_obs = PolicyObservation(cfg["num_windows"], history_scale=history_scale, rho_scale=rho_scale, in_keys=keys)
+    cells = env_config.density_patch**2
+    if cells:  # beyond the paper: the local density patch d_0 .. after it
+        keys += ("density_obs",)
+    policy_obs = PolicyObservation(
+        cfg["num_windows"], history_scale=history_scale, rho_scale=rho_scale, in_keys=keys, density_cells=cells
+    )
     first = [predictor_fill] if predictor_fill is not None else []
     return Compose(*first, TrajectoryCentering(frame=str(cfg["frame"])), windows, policy_obs)
 

@@ -130,16 +130,19 @@ class DynamicWindowAverage(_StatelessTransform):
         return observation_spec
 
 
-def state_feature_names(num_windows: int, search: bool = False) -> list[str]:
-    """Names of the policy state's columns (Sec 3.1 order), ``phi_s`` last with the search cue."""
+def state_feature_names(num_windows: int, search: bool = False, density_cells: int = 0) -> list[str]:
+    """Names of the policy state's columns (Sec 3.1 order), then ``phi_s`` with the search cue and
+    ``d_0 .. d_{K^2-1}`` with the density patch (beyond the paper)."""
     hist = [f"h_{i}_{c}" for i in range(num_windows) for c in "xy"]
     base = hist + ["rho_o", "phi_o", "rho_g", "phi_g", "obstacle_visible", "target_visible"]
-    return base + ["phi_s"] if search else base
+    return base + (["phi_s"] if search else []) + [f"d_{i}" for i in range(density_cells)]
 
 
-def feature_names_for(width: int) -> list[str]:
-    """The column names of a policy state ``width`` wide: 2 per window + 6, + 1 with the search cue."""
-    return state_feature_names((width - 6) // 2, search=(width - 6) % 2 == 1)
+def feature_names_for(width: int, density_cells: int = 0) -> list[str]:
+    """The column names of a policy state ``width`` wide: 2 per window + 6, + 1 with the search cue,
+    + ``density_cells`` with the density patch."""
+    rest = width - density_cells - 6
+    return state_feature_names(rest // 2, search=rest % 2 == 1, density_cells=density_cells)
 
 
 class PolicyObservation(_StatelessTransform):
@@ -149,7 +152,9 @@ class PolicyObservation(_StatelessTransform):
 
     With a sixth in-key (``search_obs``, the env's ``search_block`` cue; beyond the paper) the state ends
     with ``phi_s``, set to 0 while the target flag or the obstacle flag is on, so a prior ``... + phi_s``
-    steers by it only in free flight, where the paper's prior outputs 0.
+    steers by it only in free flight, where the paper's prior outputs 0. With ``density_cells`` > 0 the last
+    in-key is the env's ``density_obs`` (beyond the paper), appended as ``d_0 ..``; a prior that does not name
+    them gives them zero weight, so the start policy is unchanged.
     """
 
     def __init__(
@@ -159,19 +164,24 @@ class PolicyObservation(_StatelessTransform):
         rho_scale: float = 1.0,
         in_keys: Sequence[str] = ("h_s", "obstacle_obs", "target_obs", "obstacle_visible", "target_visible"),
         out_key: str = "policy_observation",
+        density_cells: int = 0,
     ) -> None:
         positive_number("state.history_scale", history_scale)
         positive_number("state.rho_scale", rho_scale)
         self.num_windows = integer_at_least("state.num_windows", num_windows)
         self.history_scale, self.rho_scale = float(history_scale), float(rho_scale)
-        if len(in_keys) not in (5, 6):
-            raise ValueError(f"in_keys={list(in_keys)!r}: expected 5 keys, or 6 with the search cue")
-        self.search = len(in_keys) == 6
+        self.density_cells = int(density_cells)
+        extra = len(in_keys) - 5 - (self.density_cells > 0)
+        if extra not in (0, 1):
+            raise ValueError(
+                f"in_keys={list(in_keys)!r}: expected 5 keys, + 1 with the search cue, + 1 with the density patch"
+            )
+        self.search = extra == 1
         super().__init__(in_keys=list(in_keys), out_keys=[out_key])
 
     @property
     def feature_names(self) -> list[str]:
-        return state_feature_names(self.num_windows, self.search)
+        return state_feature_names(self.num_windows, self.search, self.density_cells)
 
     def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
         h_key, o_key, g_key, ov_key, tv_key = self.in_keys[:5]
@@ -188,6 +198,8 @@ class PolicyObservation(_StatelessTransform):
         if self.search:
             free = (1 - flag) * (1 - parts[3])  # neither the target nor an obstacle in view
             parts.append(next_tensordict.get(self.in_keys[5]).to(obst.dtype) * free)
+        if self.density_cells > 0:
+            parts.append(next_tensordict.get(self.in_keys[-1]).to(obst.dtype))
         state = torch.cat(parts, dim=-1)
         next_tensordict.set(self.out_keys[0], state)
         return next_tensordict
