@@ -166,6 +166,23 @@ RUN_BAD = {
         "grad_deltas": [],
         "grad_repeats": 0,
     },
+    "experiments/critic_probe": {
+        "checkpoint": 3,
+        "actor": "best",
+        "sigma": -0.1,
+        "gamma": 1.5,
+        "worlds": 0,
+        "episodes": 0,
+        "updates": 0,
+        "batch_size": 0,
+        "lr": 0.0,
+        "tau": 0.0,
+        "seed": -1,
+        "grad_pairs": -1,
+        "grad_step": 1.5,
+        "grad_delta": 0.0,
+        "grad_repeats": 0,
+    },
     "experiments/report": {"root": "", "out": "", "prefer": [], "strict": "yes"},
 }
 GROUPS = {"env": ENV_BAD, "state": STATE_BAD, "predict": PREDICT_BAD, "algo": ALGO_BAD}

@@ -101,3 +101,21 @@ def test_repeats_report_the_reliability_of_the_slope():
     assert math.isclose(two["grad_critic_abs"], 3.0, rel_tol=1e-5)  # the critic sees the same states
     assert two["grad_mc_reliability"] <= 1.0 + 1e-9
     assert 0.0 <= two["grad_corr_ceiling"] <= 1.0 or math.isnan(two["grad_corr_ceiling"])
+
+
+def test_critic_probe_fits_and_checks(tmp_path):
+    from test_train import cfg_for
+
+    from uav_torchrl.experiments.critic_probe import critic_probe
+    from uav_torchrl.train import train
+
+    over = {"episodes": 1, "env.max_steps": 40, "warmup_frames": 10, "batch_size": 8, "frames_per_batch": 10}
+    over |= {"eval_every": 0, "final_eval_episodes": 0, "progress": False, "use_predictor": False}
+    train(cfg_for(**over), tmp_path)
+    cfg = {"checkpoint": str(tmp_path / "checkpoint.pt"), "env": {"max_steps": 40}, "actor": "start", "sigma": 0.3}
+    cfg |= {"gamma": 0.0, "worlds": 4, "episodes": 2, "updates": 300, "batch_size": 64, "lr": 2e-3, "tau": 0.005}
+    cfg |= {"seed": 0, "grad_pairs": 6, "grad_step": 5, "grad_delta": 0.2, "grad_repeats": 2}
+    out = critic_probe(cfg)
+    assert out["transitions"] == 4 * 2 * 39  # every step but each episode's truncated last one (no collisions here)
+    assert out["td_loss_last"] < out["td_loss_first"]  # gamma = 0: a plain regression of r on (s, a) that fits
+    assert out["grad_pairs"] >= 3 and out["gamma"] == 0.0

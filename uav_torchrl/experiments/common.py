@@ -15,7 +15,17 @@ from omegaconf import DictConfig, OmegaConf
 
 from uav_torchrl.files import atomic_write, pyplot, save_figure, write_json  # noqa: F401 (the experiments use them)
 from uav_torchrl.schema import validate_groups
-from uav_torchrl.validation import boolean, check_keys, int_list, integer, number, number_list, path_or_null, text
+from uav_torchrl.validation import (
+    boolean,
+    check_keys,
+    choice,
+    int_list,
+    integer,
+    number,
+    number_list,
+    path_or_null,
+    text,
+)
 
 CONF = Path(__file__).resolve().parent.parent.parent / "conf"
 SUMMARY = "summary.json"
@@ -135,6 +145,15 @@ EXPERIMENT_KEYS = {
     "grad_step": integer(0),
     "grad_deltas": number_list(1e-3),
     "grad_repeats": integer(1),
+    "grad_delta": number(1e-3),
+    "actor": choice("start", "trained"),
+    "sigma": number(0),
+    "gamma": lambda key, v: None if v is None else number(0.0, 1.0)(key, v),
+    "worlds": integer(1),
+    "updates": integer(1),
+    "batch_size": integer(1),
+    "lr": number(0.0, lo_open=True),
+    "tau": number(0.0, 1.0, lo_open=True),
 }
 
 
