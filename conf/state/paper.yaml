@@ -9,3 +9,4 @@ u: 3               # Table 1: windows per size
 num_windows: 12    # windows I; h_s has 2 I values
 normalise: true    # ranges / R, window means / (v * history_length); bearings in radians
 frame: world       # centred history in world axes (Sec 3.1 as written) | body: rotated into the UAV's heading frame
+density_gate: false  # beyond the paper (env.density_patch > 0 only)

@@ -20,7 +20,15 @@ from .state import (
 
 #: conf/state/default.yaml (a test keeps them equal); conf/state/paper.yaml differs in ``frame="world"``, the
 #: frame of every checkpoint written before the key existed (agent_from_checkpoint fills it in)
-STATE_DEFAULTS: dict[str, Any] = {"w0": 1, "d": 4, "u": 3, "num_windows": 12, "normalise": True, "frame": "body"}
+STATE_DEFAULTS: dict[str, Any] = {
+    "w0": 1,
+    "d": 4,
+    "u": 3,
+    "num_windows": 12,
+    "normalise": True,
+    "frame": "body",
+    "density_gate": False,
+}
 
 
 def make_state_transforms(
@@ -46,6 +54,8 @@ def make_state_transforms(
     norm = cfg["normalise"]
     if not isinstance(norm, bool):
         raise ValueError(f"state.normalise={norm!r}: must be true or false")
+    if not isinstance(cfg["density_gate"], bool):
+        raise ValueError(f"state.density_gate={cfg['density_gate']!r}: must be true or false")
     windows = DynamicWindowAverage(cfg["w0"], cfg["d"], cfg["u"], cfg["num_windows"])
     windows.check_history(env_config.history_length)  # at build time, not at the first step
     history_scale = 1.0 / (env_config.uav_speed * env_config.dt * env_config.history_length) if norm else 1.0
@@ -60,7 +70,12 @@ def make_state_transforms(
     if cells:  # beyond the paper: the local density patch d_0 .. after it
         keys += ("density_obs",)
     policy_obs = PolicyObservation(
-        cfg["num_windows"], history_scale=history_scale, rho_scale=rho_scale, in_keys=keys, density_cells=cells
+        cfg["num_windows"],
+        history_scale=history_scale,
+        rho_scale=rho_scale,
+        in_keys=keys,
+        density_cells=cells,
+        density_gate=cfg["density_gate"],
     )
     first = [predictor_fill] if predictor_fill is not None else []
     return Compose(*first, TrajectoryCentering(frame=str(cfg["frame"])), windows, policy_obs)

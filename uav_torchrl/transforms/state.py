@@ -154,7 +154,9 @@ class PolicyObservation(_StatelessTransform):
     with ``phi_s``, set to 0 while the target flag or the obstacle flag is on, so a prior ``... + phi_s``
     steers by it only in free flight, where the paper's prior outputs 0. With ``density_cells`` > 0 the last
     in-key is the env's ``density_obs`` (beyond the paper), appended as ``d_0 ..``; a prior that does not name
-    them gives them zero weight, so the start policy is unchanged.
+    them gives them zero weight, so the start policy is unchanged. ``density_gate`` sets them to 0 (a value
+    the patch never takes) while the target flag or the obstacle flag is on, as for ``phi_s``: the patch then
+    speaks only in free flight and cannot pull a tracking or avoiding UAV away.
     """
 
     def __init__(
@@ -165,12 +167,13 @@ class PolicyObservation(_StatelessTransform):
         in_keys: Sequence[str] = ("h_s", "obstacle_obs", "target_obs", "obstacle_visible", "target_visible"),
         out_key: str = "policy_observation",
         density_cells: int = 0,
+        density_gate: bool = False,
     ) -> None:
         positive_number("state.history_scale", history_scale)
         positive_number("state.rho_scale", rho_scale)
         self.num_windows = integer_at_least("state.num_windows", num_windows)
         self.history_scale, self.rho_scale = float(history_scale), float(rho_scale)
-        self.density_cells = int(density_cells)
+        self.density_cells, self.density_gate = int(density_cells), bool(density_gate)
         extra = len(in_keys) - 5 - (self.density_cells > 0)
         if extra not in (0, 1):
             raise ValueError(
@@ -195,11 +198,12 @@ class PolicyObservation(_StatelessTransform):
             next_tensordict.get(ov_key).to(obst.dtype),
             flag,
         ]
+        free = (1 - flag) * (1 - parts[3])  # neither the target nor an obstacle in view
         if self.search:
-            free = (1 - flag) * (1 - parts[3])  # neither the target nor an obstacle in view
             parts.append(next_tensordict.get(self.in_keys[5]).to(obst.dtype) * free)
         if self.density_cells > 0:
-            parts.append(next_tensordict.get(self.in_keys[-1]).to(obst.dtype))
+            patch = next_tensordict.get(self.in_keys[-1]).to(obst.dtype)
+            parts.append(patch * free if self.density_gate else patch)
         state = torch.cat(parts, dim=-1)
         next_tensordict.set(self.out_keys[0], state)
         return next_tensordict
