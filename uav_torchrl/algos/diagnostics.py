@@ -294,20 +294,3 @@ def action_gradient_check(
         if not math.isnan(rho):
             out["grad_corr_ceiling"] = math.sqrt(max(repeats * rho / (1 + (repeats - 1) * rho), 0.0))
     return out
-    plus, minus = slice(0, None, 2), slice(1, None, 2)
-    step = start["taken"][plus, 0] - start["taken"][minus, 0]
-    ok = start["alive"][plus] & (step > 0.5 * delta)  # alive at the step, not squeezed by the bound
-    if int(ok.sum()) < 3:
-        return out
-    q = _q(critic, start["obs"], start["taken"], start.get("privileged"))
-    critic_fd = ((q[plus] - q[minus]) / step)[ok]
-    mc_fd = ((ret[plus] - ret[minus]) * reward_scale / step)[ok]
-    moved = mc_fd != 0  # pairs whose returns differ at all (a perturbation can change nothing)
-    out["grad_pairs"] = float(ok.sum())
-    if moved.any():
-        out["grad_sign_agreement"] = float((torch.sign(critic_fd[moved]) == torch.sign(mc_fd[moved])).float().mean())
-    if float(critic_fd.std()) > 0 and float(mc_fd.std()) > 0:
-        out["grad_corr"] = float(torch.corrcoef(torch.stack((critic_fd, mc_fd)))[0, 1])
-    out["grad_mc_abs"] = float(mc_fd.abs().mean())
-    out["grad_critic_abs"] = float(critic_fd.abs().mean())
-    return out
