@@ -20,6 +20,21 @@ def empty_env(num_envs: int = 1, seed: int = 0, **kw) -> UAVSearchTrackEnv:
     return UAVSearchTrackEnv(num_envs=num_envs, seed=seed, **base)
 
 
+def flag_inputs(**extra: torch.Tensor):
+    """Three policy-state inputs for PolicyObservation(1, in_keys=("h", "o", "g", "ov", "tv", ...)): free
+    flight, an obstacle in view, the target in view; ``extra`` adds further in-keys."""
+    from tensordict import TensorDict
+
+    base = {
+        "h": torch.zeros(3, 2),
+        "o": torch.ones(3, 2),
+        "g": torch.ones(3, 2),
+        "ov": torch.tensor([[False], [True], [False]]),
+        "tv": torch.tensor([[False], [False], [True]]),
+    }
+    return TensorDict({**base, **extra}, batch_size=[3])
+
+
 @pytest.fixture
 def make_empty_env():
     return empty_env

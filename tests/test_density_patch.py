@@ -7,10 +7,9 @@ import math
 
 import pytest
 import torch
-from conftest import empty_env
+from conftest import empty_env, flag_inputs
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from tensordict import TensorDict
 
 from uav_torchrl.algos.checkpoint import OBSERVED_ENV_KEYS
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
@@ -116,17 +115,7 @@ def test_kbddpg_start_with_the_patch_is_the_prior():
 
 
 def test_density_gate_silences_the_patch_outside_free_flight():
-    td = TensorDict(
-        {
-            "h": torch.zeros(3, 2),
-            "o": torch.ones(3, 2),
-            "g": torch.ones(3, 2),
-            "ov": torch.tensor([[False], [True], [False]]),
-            "tv": torch.tensor([[False], [False], [True]]),
-            "d": torch.full((3, 4), 0.7),
-        },
-        batch_size=[3],
-    )
+    td = flag_inputs(d=torch.full((3, 4), 0.7))
     keys = ("h", "o", "g", "ov", "tv", "d")
     gated = PolicyObservation(1, in_keys=keys, density_cells=4, density_gate=True)(td.clone())["policy_observation"]
     plain = PolicyObservation(1, in_keys=keys, density_cells=4)(td.clone())["policy_observation"]

@@ -6,8 +6,7 @@ import math
 
 import pytest
 import torch
-from conftest import empty_env
-from tensordict import TensorDict
+from conftest import empty_env, flag_inputs
 
 from uav_torchrl.algos.checkpoint import TrainedAgent
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
@@ -66,17 +65,7 @@ def test_policy_observation_gates_phi_s_to_free_flight():
     assert obs.feature_names == state_feature_names(1, search=True) and obs.feature_names[-1] == "phi_s"
     assert feature_names_for(len(obs.feature_names)) == obs.feature_names
     assert feature_names_for(8) == state_feature_names(1)
-    td = TensorDict(
-        {
-            "h": torch.zeros(3, 2),
-            "o": torch.ones(3, 2),
-            "g": torch.ones(3, 2),
-            "ov": torch.tensor([[False], [True], [False]]),
-            "tv": torch.tensor([[False], [False], [True]]),
-            "s": torch.full((3, 1), 0.7),
-        },
-        batch_size=[3],
-    )
+    td = flag_inputs(s=torch.full((3, 1), 0.7))
     assert obs(td)["policy_observation"][:, -1].tolist() == pytest.approx([0.7, 0.0, 0.0])
 
 
