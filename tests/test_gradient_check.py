@@ -78,7 +78,6 @@ def test_repeat_reliability_by_hand():
 
 def test_reseed_worlds_gives_common_or_fresh_random_numbers():
     env = UAVSearchTrackEnv(CFG, num_envs=3, seed=0, world_seeds=[7, 7, 7])
-    env.reset()
     policy = PriorPolicy()
     td = env.rollout(10, policy, break_when_any_done=False, auto_reset=False, tensordict=env.reset())
     env.reseed_worlds([1, 1, 2])  # worlds 0 and 1 keep sharing their future, world 2 gets its own

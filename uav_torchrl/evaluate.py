@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -186,16 +187,20 @@ def paired_comparison(
     return out
 
 
-def start_agent_from_checkpoint(path: str, env_config: EnvConfig, trained: TrainedAgent | None = None) -> TrainedAgent:
+def start_agent_from_checkpoint(
+    path: str, env_config: EnvConfig, trained: TrainedAgent | None = None, algo: Mapping[str, Any] | None = None
+) -> TrainedAgent:
     """The agent a KbDDPG checkpoint started from: the prior compiled into a fresh KAN actor (its extra nodes
     start at zero output, so it is the prior exactly) behind the checkpoint's GP, for a paired comparison.
-    ``trained``: the checkpoint's agent when the caller has already loaded it."""
+    ``trained`` / ``algo``: the checkpoint's agent and algo config when the caller has already read them
+    (each saves a load of the whole checkpoint, replay buffer included)."""
     from uav_torchrl.algos.checkpoint import load_checkpoint
     from uav_torchrl.algos.factory import make_actor, make_env
 
     if trained is None:
         trained = agent_from_checkpoint(path, env_config)
-    algo = load_checkpoint(path, None, key="checkpoint")["config"]["algo"]
+    if algo is None:
+        algo = load_checkpoint(path, None, key="checkpoint")["config"]["algo"]
     if algo.get("name") != "kbddpg":
         raise ValueError(
             f"compare_start=true: needs a kbddpg checkpoint (its start is the prior), got {algo.get('name')!r}"

@@ -104,10 +104,10 @@ def critic_probe(cfg: DictConfig | dict[str, Any]) -> dict[str, Any]:
     t0 = time.perf_counter()
     torch.manual_seed(int(cfg["seed"]))
     env_config = EnvConfig.from_any(cfg["env"])
+    algo = dict(load_checkpoint(str(cfg["checkpoint"]), None, key="checkpoint")["config"]["algo"])
     agent = agent_from_checkpoint(str(cfg["checkpoint"]), env_config)
     if cfg["actor"] == "start":
-        agent = start_agent_from_checkpoint(str(cfg["checkpoint"]), env_config, agent)
-    algo = dict(load_checkpoint(str(cfg["checkpoint"]), None, key="checkpoint")["config"]["algo"])
+        agent = start_agent_from_checkpoint(str(cfg["checkpoint"]), env_config, agent, algo)
     if algo.get("critic_privileged"):
         raise ValueError(f"checkpoint={cfg['checkpoint']!r}: critic_probe does not rebuild an asymmetric critic")
     gamma = float(algo["gamma"]) if cfg["gamma"] is None else float(cfg["gamma"])

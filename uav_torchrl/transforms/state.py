@@ -198,7 +198,8 @@ class PolicyObservation(_StatelessTransform):
             next_tensordict.get(ov_key).to(obst.dtype),
             flag,
         ]
-        free = (1 - flag) * (1 - parts[3])  # neither the target nor an obstacle in view
+        if self.search or self.density_gate:
+            free = (1 - flag) * (1 - parts[3])  # neither the target nor an obstacle in view
         if self.search:
             parts.append(next_tensordict.get(self.in_keys[5]).to(obst.dtype) * free)
         if self.density_cells > 0:
