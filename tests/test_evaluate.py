@@ -91,6 +91,23 @@ def test_loss_and_relocalisation_counting_on_scripted_visibility():
     assert m["first_detection"][0] == 0 and m["first_detection"][2] == 3 and m["first_detection"][1].isnan()
     assert m["tracking_steps"].tolist() == [3.0, 0.0, 3.0]  # steps 1..10 only: the reset is not a step
     assert m["length"].tolist() == [10.0, 10.0, 10.0]
+    # hold rate: w0 seen at reset, 3 of steps 1..10 in view; w2 first seen at 3, 3 of steps 3..10 (8 steps)
+    assert m["hold_rate"][0] == pytest.approx(0.3) and m["hold_rate"][2] == pytest.approx(3 / 8)
+    assert m["hold_rate"][1].isnan()
+
+
+def test_paired_comparison_pairs_undefined_metrics_over_worlds_both_defined():
+    from uav_torchrl.evaluate import COMPARE_FIELDS, paired_comparison
+
+    nan = float("nan")
+    a = {k: torch.tensor([1.0, 2.0, 3.0]) for k in COMPARE_FIELDS}
+    b = {k: torch.tensor([2.0, 2.0, 5.0]) for k in COMPARE_FIELDS}
+    a["first_detection"], b["first_detection"] = torch.tensor([10.0, nan, 30.0]), torch.tensor([4.0, 7.0, nan])
+    out = paired_comparison(a, b, 3, 0)
+    fd = out["first_detection"]
+    assert fd["start"]["mean"] == 20.0 and fd["trained"]["mean"] == 5.5  # each side over its own finds
+    assert fd["difference"]["mean"] == -6.0 and fd["difference"]["n"] == 1  # world 0 only: 4 - 10
+    assert out["tracking_steps"]["difference"]["mean"] == pytest.approx(1.0)
 
 
 def test_finished_worlds_are_masked():

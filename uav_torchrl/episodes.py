@@ -23,6 +23,7 @@ EPISODE_METRICS = (
     "tracking_steps",
     "losses",
     "relocalised",
+    "hold_rate",
 )
 
 
@@ -44,7 +45,9 @@ def run_batch(
     ``search_success`` (target seen at least once), ``first_detection`` (step of the first sighting,
     NaN if never; 0 if seen at reset), ``tracking_steps`` (steps with the target visible), ``losses``
     (visible -> not visible events) and ``relocalised`` (losses followed by a new sighting within
-    ``relocalise_window`` steps; a loss too close to the episode end to tell is not counted).
+    ``relocalise_window`` steps; a loss too close to the episode end to tell is not counted) and
+    ``hold_rate`` (the share of the steps from the first sighting to the episode end with the target in view,
+    NaN if never seen): tracking steps split into how soon the target is found and how well it is kept.
     Pictures of the first ``pictures`` worlds go to ``picture_dir/episode_<w>.png``, videos of the first
     ``videos`` worlds (one frame per step, from the env's state: :mod:`uav_torchrl.viz.video`) to
     ``video_dir/episode_<w>.<video_format>``.
@@ -98,6 +101,9 @@ def run_batch(
         if not alive.any():
             break
     out["search_success"] = (~out["first_detection"].isnan()).float()
+    # steps counted by tracking_steps from the first sighting on: steps f..L, or 1..L if seen at reset (f = 0)
+    window = out["length"] - out["first_detection"].clamp(min=1) + 1
+    out["hold_rate"] = out["tracking_steps"] / window  # NaN where never seen
     for w in filmed:
         video.write_video(frames[w], Path(video_dir) / f"episode_{w}.{video_format}")
     return out

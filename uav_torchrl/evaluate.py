@@ -122,6 +122,7 @@ def evaluate_policy(
         "search_success_rate": proportion_ci(float(data["search_success"].sum()), episodes),
         "first_detection_step": mean_ci(data["first_detection"]),
         "tracking_steps": mean_ci(data["tracking_steps"]),
+        "hold_rate": mean_ci(data["hold_rate"]),
         "collision_rate": proportion_ci(float(data["collision"].sum()), episodes),
         "relocalisation_rate": proportion_ci(float(data["relocalised"].sum()), float(data["losses"].sum())),
         "episode_reward": mean_ci(data["reward"]),
@@ -149,7 +150,15 @@ def format_table(policy: str, summary: dict[str, dict[str, float]]) -> str:
 
 
 #: metrics compared by the end-of-run evaluation of the starting and the trained actor
-COMPARE_FIELDS = ("tracking_steps", "search_success", "coverage", "collision", "reward")
+COMPARE_FIELDS = (
+    "tracking_steps",
+    "search_success",
+    "first_detection",
+    "hold_rate",
+    "coverage",
+    "collision",
+    "reward",
+)
 
 
 def compare_to_start(
@@ -167,7 +176,8 @@ def paired_comparison(
     """Per-episode metrics of the start (``a``) and the trained actor (``b``) on the same suite worlds: per
     metric the mean and 95% interval of each and of the paired per-world difference (trained - start), and
     a verdict line on tracking steps and collisions (``helped`` needs the difference's interval above 0
-    and no more collisions)."""
+    and no more collisions). ``first_detection`` and ``hold_rate`` are undefined where the target was never
+    seen: each side's mean is over its own finds, the difference over the worlds where both found it."""
     out: dict[str, dict[str, Any]] = {}
     for k in COMPARE_FIELDS:
         out[k] = {"start": mean_ci(a[k]), "trained": mean_ci(b[k]), "difference": mean_ci(b[k] - a[k])}
@@ -264,7 +274,7 @@ def main(cfg: DictConfig) -> dict[str, Any]:
     written = "metrics.json and episodes.csv"
     if cfg.get("compare_start"):  # the same suite for the start (the prior) and the trained actor, paired
         start = start_agent_from_checkpoint(str(cfg.checkpoint), env_config, agent)
-        _, start_data = evaluate_policy(
+        start_summary, start_data = evaluate_policy(
             "start",
             env_config,
             cfg.episodes,
@@ -274,6 +284,7 @@ def main(cfg: DictConfig) -> dict[str, Any]:
             device=device,
         )  # the trained side is the evaluation above: same worlds for any batch_size
         result = paired_comparison(start_data, data, int(cfg.episodes), int(cfg.suite_seed))
+        write_results(out / "start", "start", OmegaConf.to_container(cfg, resolve=True), start_summary, start_data)
         write_json(out / "before_after.json", result)
         for k in COMPARE_FIELDS:
             d = result[k]["difference"]
@@ -282,7 +293,7 @@ def main(cfg: DictConfig) -> dict[str, Any]:
                 f"  (paired {d['mean']:+.3f} [{d['ci_low']:+.3f}, {d['ci_high']:+.3f}])"
             )
         print(f"  {result['verdict']['text']}")
-        written += " and before_after.json"
+        written += ", before_after.json and start/ (the start actor's metrics.json and episodes.csv)"
     print(f"wrote {out}/{written}")
     return summary
 
