@@ -91,6 +91,7 @@ ALGO_BAD = {
     "critic_layer_norm": "maybe",
     "critic_privileged": "yes",
     "action_bound": "soft",
+    "correction_gate": "always",
     "loss": "sac",
     "policy_delay": 0,
     "n_step": 0,

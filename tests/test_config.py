@@ -120,6 +120,7 @@ def test_every_algo_yaml_key_has_a_check():
         ("critic_activation", "gelu"),
         ("critic_layer_norm", "maybe"),
         ("action_bound", "soft"),
+        ("correction_gate", "always"),
         ("loss", "sac"),
         ("policy_delay", 0),
         ("prior_weight", -1.0),

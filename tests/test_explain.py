@@ -36,3 +36,32 @@ def test_explain_names_an_mlp_checkpoint(tmp_path):
     assert run_module("uav_torchrl.train", "algo=ddpg", *SHORT, cwd=tmp_path / "run").returncode == 0
     out = run_module("uav_torchrl.explain", f"checkpoint={tmp_path / 'run' / 'checkpoint.pt'}", cwd=tmp_path / "x")
     assert out.returncode != 0 and "checkpoint=" in out.stderr and "KAN actors" in out.stderr
+
+
+@pytest.mark.slow
+def test_gated_actor_survives_its_checkpoint_and_explains_with_its_gate(tmp_path):
+    import torch
+
+    from uav_torchrl.algos import agent_from_checkpoint
+    from uav_torchrl.algos.diagnostics import prior_action
+    from uav_torchrl.explain import explain
+
+    (tmp_path / "run").mkdir()
+    train = ["algo=kbddpg", "algo.correction_gate=target", "algo.actor_delay_frames=0", "batch_size=16"]
+    short = ["episodes=1", "env.max_steps=40", "warmup_frames=16", "final_eval_episodes=0", "eval_every=0"]
+    assert run_module("uav_torchrl.train", *train, *short, cwd=tmp_path / "run").returncode == 0
+    ckpt = str(tmp_path / "run" / "checkpoint.pt")
+    agent = agent_from_checkpoint(ckpt, EnvConfig(max_steps=60))
+    obs = torch.rand(64, 30) * 2 - 1
+    obs[:, 28:] = (torch.rand(64, 2) < 0.5).float()  # the obstacle and target flags
+    torch.manual_seed(0)
+    with torch.no_grad():  # whatever the loaded KAN holds, the rebuilt gate falls back on the prior
+        for p in agent.actor.parameters():
+            p.add_(0.5 * torch.randn_like(p))
+        act = agent.actor.module(obs)
+    on, pi0 = obs[:, 29] == 1, prior_action(obs, 12, 10.0, 1.0)
+    assert torch.allclose(act[on], pi0[on], atol=1e-5)
+    assert not torch.allclose(act[~on], pi0[~on], atol=1e-2)
+    result = explain(ckpt, EnvConfig(max_steps=60), episodes=2, fit_worlds=1, out=tmp_path / "explain")
+    assert result["gated_by"] == ["target_visible"]
+    assert "while target_visible = 0; the prior otherwise" in (tmp_path / "explain" / "formula.txt").read_text()

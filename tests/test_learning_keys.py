@@ -316,3 +316,37 @@ def test_update_reuses_the_actor_loss_action_and_skips_the_actor_while_delayed()
     after = list(loss.actor_network_params.flatten_keys().values())
     assert all(torch.equal(a, b) for a, b in zip(before, after, strict=True))
     assert math.isnan(out["loss_actor"]) and math.isnan(out["actor_grad_norm"]) and not math.isnan(out["loss_value"])
+
+
+def test_correction_gate_outputs_the_prior_exactly_while_its_flag_is_on():
+    env = make_env(EnvConfig(max_steps=20), None, num_envs=8, seed=0)
+    actor = make_actor({**ALGO, "correction_gate": "target"}, env)
+    (bound,) = [m for m in actor.modules() if isinstance(m, ActionBound)]
+    assert not any("_start" in k for k in actor.state_dict())  # the frozen reference is not trained or saved
+    batch = env.rollout(20, PriorPolicy(), break_when_any_done=False).reshape(-1)
+    obs = batch["policy_observation"].clone()
+    obs[::2, -1], obs[1::2, -1] = 1.0, 0.0  # target flag (the last column) on in every other row
+    torch.manual_seed(0)
+    with torch.no_grad():  # the trained correction: move the KAN away from the prior
+        for p in actor.parameters():
+            p.add_(0.5 * torch.randn_like(p))
+    pi0 = prior_action(obs, 12, 10.0, 1.0)
+    x = obs.clone().requires_grad_(True)
+    out = bound(x)
+    assert torch.allclose(out[::2], pi0[::2], atol=1e-5)  # flag on: the prior, whatever the net learnt
+    ungated = ActionBound(bound.net, bound.low, bound.high)(obs)
+    assert torch.equal(out[1::2].detach(), ungated[1::2]) and not torch.allclose(ungated[1::2], pi0[1::2], atol=1e-2)
+    out.sum().backward()
+    grads = [p.grad for p in bound.net.parameters() if p.grad is not None]
+    assert grads and any(float(g.abs().sum()) > 0 for g in grads)
+    bound.net.zero_grad()
+    bound(obs[::2].clone()).sum().backward()  # only gated rows: no gradient reaches the net
+    assert all(p.grad is None or float(p.grad.abs().sum()) == 0 for p in bound.net.parameters())
+
+
+def test_correction_gate_is_kbddpg_only_and_named():
+    env = make_env(EnvConfig(max_steps=20), None, num_envs=2, seed=0)
+    with pytest.raises(ValueError, match="algo.correction_gate='target': only KbDDPG"):
+        make_actor({**ALGO, "name": "kan_ddpg", "correction_gate": "target"}, env)
+    with pytest.raises(ValueError, match="algo.correction_gate='always'"):
+        make_actor({**ALGO, "correction_gate": "always"}, env)

@@ -174,7 +174,10 @@ def explain(
     pick = torch.randperm(len(fit_states), generator=torch.Generator().manual_seed(0))[:MAX_FIT_STATES]
     edges = symbolic_fit(model, fit_states[pick])
     expr = formula_of(model, names)
-    formula_net = FormulaPolicy(expr, names, bound.low, bound.high)
+    formula_net: torch.nn.Module = FormulaPolicy(expr, names, bound.low, bound.high)
+    if bound.gate_columns:  # algo.correction_gate: the formula speaks where the actor's gate is open
+        gates = {"gate_columns": bound.gate_columns, "start": bound.start}
+        formula_net = ActionBound(formula_net, bound.low, bound.high, **gates)
     with torch.no_grad():
         agreement = _agreement(agent.actor.module(check_states), formula_net(check_states))
     formula_agent = TrainedAgent(
@@ -191,6 +194,7 @@ def explain(
     result = {
         "checkpoint": checkpoint,
         "formula": str(expr),
+        "gated_by": [names[c] for c in bound.gate_columns],
         "latex": sympy.latex(expr),
         "library": list(LIBRARY),
         "edges": edges,
@@ -199,7 +203,10 @@ def explain(
     }
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-        atomic_write(out / "formula.txt", f"omega = clip({expr}, {float(bound.low[0]):g}, {float(bound.high[0]):g})\n")
+        gate = _gate_note(result["gated_by"])
+        atomic_write(
+            out / "formula.txt", f"omega = clip({expr}, {float(bound.low[0]):g}, {float(bound.high[0]):g}){gate}\n"
+        )
         atomic_write(out / "formula.tex", f"\\omega = \\mathrm{{clip}}\\left({sympy.latex(expr)}\\right)\n")
         result["correction_inputs"] = _plot_correction(
             agent.actor.module, obs, names, float(env_config.omega_max), out / "correction.png"
@@ -217,9 +224,14 @@ def explain(
     return result
 
 
+def _gate_note(gated_by: list[str]) -> str:
+    """The formula's scope under ``algo.correction_gate``: the prior holds where a gate flag is on."""
+    return f"  while {' and '.join(f'{n} = 0' for n in gated_by)}; the prior otherwise" if gated_by else ""
+
+
 def format_report(result: dict[str, Any]) -> str:
     a, s = result["agreement"], result["suite"]
-    lines = [f"omega = clip({result['formula']})", ""]
+    lines = [f"omega = clip({result['formula']}){_gate_note(result.get('gated_by', []))}", ""]
     lines.append(
         f"agreement with the actor on {a['states']} held-out states: R^2 {a['r2']:.3f}, max |error| "
         f"{a['max_abs_error']:.3f}, mean |error| {a['mean_abs_error']:.4f} rad/step"

@@ -8,7 +8,8 @@ a replay buffer seeded with demonstrations of the prior policy, with a behaviour
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Callable, Iterator, Mapping
+import copy
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any, NamedTuple
 
 import torch
@@ -53,6 +54,9 @@ def make_env(
 
 
 BOUNDS = ("clamp", "inward")  # how KAN actors keep the action in range (algo.action_bound)
+#: where KbDDPG's learned correction pi - pi0 is switched off (algo.correction_gate; beyond the paper):
+#: the policy-state flag columns that, when on, make the actor output the prior pi0(s) exactly
+GATES = {"none": (), "target": ("target_visible",), "target_or_obstacle": ("target_visible", "obstacle_visible")}
 
 
 class _BoundGradient(torch.autograd.Function):
@@ -94,9 +98,19 @@ class ActionBound(nn.Module):
     of range; ``mode="inward"`` keeps the same forward value but lets the gradient through where it
     points back into the range, so states where the prior saturates (near obstacles) still train the
     actor. ``stats["blocked"]`` is the share of the last backward's batch whose gradient was zeroed.
+    With ``gate_columns`` (``algo.correction_gate``, beyond the paper) the output is ``start``'s (default:
+    a frozen copy of ``net`` as built, i.e. KbDDPG's prior) wherever one of those 0/1 state columns is on.
     """
 
-    def __init__(self, net: nn.Module, low: torch.Tensor, high: torch.Tensor, mode: str = "clamp") -> None:
+    def __init__(
+        self,
+        net: nn.Module,
+        low: torch.Tensor,
+        high: torch.Tensor,
+        mode: str = "clamp",
+        gate_columns: Sequence[int] = (),
+        start: nn.Module | None = None,
+    ) -> None:
         super().__init__()
         if mode not in BOUNDS:
             raise ValueError(f"algo.action_bound={mode!r}: expected one of {BOUNDS}")
@@ -104,13 +118,36 @@ class ActionBound(nn.Module):
         self.register_buffer("low", low.clone())
         self.register_buffer("high", high.clone())
         self.stats: dict[str, float] = {"blocked": float("nan")}
+        self.gate_columns = tuple(int(c) for c in gate_columns)
+        # the correction gate's reference: a frozen copy of the starting network (KbDDPG: the prior), kept
+        # out of the module's parameters and state dict (no optimiser, target net or checkpoint sees it;
+        # a rebuilt actor rebuilds it from the prior before loading trained weights)
+        self._start: tuple[nn.Module, ...] = ()
+        if self.gate_columns:
+            self._start = (start if start is not None else copy.deepcopy(net).requires_grad_(False),)
+
+    @property
+    def start(self) -> nn.Module | None:
+        """The gate's frozen reference network (None without a gate)."""
+        return self._start[0] if self._start else None
 
     def raw(self, obs: torch.Tensor) -> torch.Tensor:
-        """The network output before the bound."""
-        return self.net(obs)
+        """The network output before the bound; with a correction gate, start(s) + (1 - flags) (net(s) -
+        start(s)): the starting network's output exactly wherever one of the gate's flag columns is on."""
+        out = self.net(obs)
+        if not self._start:
+            return out
+        start = self._start[0]
+        ref_param = next(start.parameters(), None)
+        if ref_param is not None and ref_param.device != obs.device:
+            start.to(obs.device)
+        with torch.no_grad():
+            ref = start(obs)
+            open_ = (obs[..., list(self.gate_columns)] < 0.5).all(dim=-1, keepdim=True)
+        return torch.where(open_, out, ref)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return _BoundGradient.apply(self.net(obs), self.low, self.high, self.mode == "inward", self.stats)
+        return _BoundGradient.apply(self.raw(obs), self.low, self.high, self.mode == "inward", self.stats)
 
 
 class _Pykan(nn.Module):
@@ -171,7 +208,13 @@ def make_actor(algo: Mapping[str, Any], env: TransformedEnv) -> TensorDictModule
         if impl not in KAN_IMPLS:
             raise ValueError(f"algo.kan_impl={impl!r}: expected one of {KAN_IMPLS}")
         bound = str(algo.get("action_bound", "clamp"))
-        net = ActionBound(LeanKAN(kan) if impl == "lean" else _Pykan(kan), low, high, bound)
+        gate = str(algo.get("correction_gate", "none"))
+        if gate not in GATES:
+            raise ValueError(f"algo.correction_gate={gate!r}: expected one of {tuple(GATES)}")
+        if gate != "none" and name != "kbddpg":
+            raise ValueError(f"algo.correction_gate={gate!r}: only KbDDPG has a prior to fall back on (algo {name!r})")
+        columns = [names.index(c) for c in GATES[gate]]
+        net = ActionBound(LeanKAN(kan) if impl == "lean" else _Pykan(kan), low, high, bound, columns)
     return TensorDictModule(net, in_keys=[OBS], out_keys=["action"])
 
 

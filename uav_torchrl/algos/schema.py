@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from uav_torchrl.algos.factory import BOUNDS, CRITIC_ACTIVATIONS, KAN_IMPLS, LOSSES
+from uav_torchrl.algos.factory import BOUNDS, CRITIC_ACTIVATIONS, GATES, KAN_IMPLS, LOSSES
 from uav_torchrl.validation import Check, _fail, betas, boolean, cells, choice, integer, number, text
 
 #: every algo key of conf/algo/*.yaml (a test keeps the two in step) and its check
@@ -31,6 +31,7 @@ ALGO_KEYS: dict[str, Check] = {
     "critic_layer_norm": boolean,
     "critic_privileged": boolean,
     "action_bound": choice(*BOUNDS),
+    "correction_gate": choice(*GATES),
     "loss": choice(*LOSSES),
     "policy_delay": integer(1),
     "n_step": integer(1),
