@@ -18,6 +18,12 @@ CHUNK = 256  # worlds per eager kernel call (the compiled kernel fuses the chain
 OBSTACLE, COVERED = 1, 2  # bit flags of the uint8 cell grid (one gather reads both)
 
 
+def _rows(grid: torch.Tensor, starts: torch.Tensor, k1: int) -> torch.Tensor:
+    """The ``k1`` contiguous cells from each flat index in ``starts`` of the flat ``grid``, [len(starts), k1]:
+    one row gather through an overlapping unfold view (~4-10x faster than a per-cell ``take`` on this CPU)."""
+    return grid.unfold(0, k1, 1).index_select(0, starts)
+
+
 def window_chunk(
     q: torch.Tensor,
     cells: torch.Tensor,
@@ -36,24 +42,26 @@ def window_chunk(
     Returns the increments of S1 = sum Q and S2 = sum Q log Q, the newly covered cell count, and the
     squared distance and window index of the nearest obstacle cell in the FOV (inf if none).
     """
-    n = flat.shape[0]
+    n, k1 = flat.shape[0], dx.shape[1]
     d2 = ((dx * dx)[:, :, None] + (dy * dy)[:, None, :]).reshape(n, -1)
     in_disc = d2 <= r2
+    every = flat.reshape(-1)
+    starts = flat[:, ::k1].reshape(-1)  # each window row is k1 contiguous cells: gather rows, not cells
     if update_density:
         in_fov = in_disc & in_map  # J_r
         area_r = in_fov.sum(dim=1).clamp(min=1).to(torch.float64)  # A_r
-        old = torch.take(q, flat)
+        old = _rows(q, starts, k1).reshape(n, -1)
         add = in_fov * (decay_coef / area_r)[:, None]
         new = old + add
-        q.index_put_((flat.reshape(-1),), new.reshape(-1))
+        q.scatter_(0, every, new.reshape(-1))  # indices are distinct: a plain scatter
         s1 = add.sum(dim=1)
         # every window value is > 0 (Q starts at 1/A and only grows; padding holds 1): x log x is safe
         s2 = (new * new.log() - old * old.log()).sum(dim=1)
     else:
         s1 = s2 = torch.zeros(n, dtype=q.dtype, device=q.device)
-    flags = torch.take(cells, flat)
+    flags = _rows(cells, starts, k1).reshape(n, -1)
     fresh = (in_disc & ((flags & COVERED) == 0)).sum(dim=1)
-    cells.index_put_((flat.reshape(-1),), (flags | (in_disc.to(torch.uint8) * COVERED)).reshape(-1))
+    cells.scatter_(0, every, (flags | (in_disc.to(torch.uint8) * COVERED)).reshape(-1))
     od2 = torch.where(((flags & OBSTACLE) != 0) & in_disc, d2, torch.full_like(d2, float("inf")))
     best_d2, best = od2.min(dim=1)
     return s1, s2, fresh, best_d2, best
