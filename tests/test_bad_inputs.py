@@ -53,7 +53,16 @@ ENV_BAD = {
     "density_patch": 16,
     "density_patch_span": 0.0,
 }
-STATE_BAD = {"w0": 0, "d": -1, "u": 0, "num_windows": 99, "normalise": "yes", "frame": "polar", "density_gate": "yes"}
+STATE_BAD = {
+    "w0": 0,
+    "d": -1,
+    "u": 0,
+    "num_windows": 99,
+    "normalise": "yes",
+    "frame": "polar",
+    "density_gate": "yes",
+    "flag_hold": -1,
+}
 PREDICT_BAD = {
     "w": 0,
     "m": 0,

@@ -225,3 +225,21 @@ def test_bad_experiment_keys_are_named(name, key, value):
 
     with pytest.raises(ValueError, match=rf"^{key}="):
         validate_experiment(_compose(name, **{key: value}))
+
+
+def test_density_search_preset_sets_its_two_keys_over_the_defaults():
+    from hydra import compose, initialize_config_dir
+
+    from uav_torchrl.train import validate
+
+    conf = Path(__file__).resolve().parent.parent / "conf"
+    with initialize_config_dir(config_dir=str(conf), version_base=None):
+        plain = compose(config_name="train")
+        preset = compose(config_name="train", overrides=["+preset=density_search"])
+        paper = compose(config_name="train", overrides=["+preset=density_search", "algo=kbddpg_paper"])
+    assert (plain.env.density_patch, plain.algo.gamma) == (0, 0.99)
+    assert (preset.env.density_patch, preset.algo.gamma) == (5, 0.9)
+    assert paper.algo.gamma == 0.9 and paper.algo.name == "kbddpg"  # the preset applies over any algo
+    validate(preset)
+    rest = {k: v for k, v in OmegaConf.to_container(preset).items() if k not in ("env", "algo")}
+    assert rest == {k: v for k, v in OmegaConf.to_container(plain).items() if k not in ("env", "algo")}

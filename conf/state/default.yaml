@@ -8,3 +8,4 @@ num_windows: 12    # windows I; h_s has 2 I values
 normalise: true    # ranges / R, window means / (v * history_length); bearings in radians
 frame: body        # history in the UAV heading frame (issue 12 study); world: Sec 3.1 as written (state=paper)
 density_gate: false  # beyond the paper: density_obs entries d_0.. read 0 while the target or an obstacle is in view (env.density_patch > 0)
+flag_hold: 0       # beyond the paper: the target flag of the state stays on this many steps after the target was last seen (with algo.correction_gate=target: the prior holds that long after a loss)

@@ -10,3 +10,4 @@ num_windows: 12    # windows I; h_s has 2 I values
 normalise: true    # ranges / R, window means / (v * history_length); bearings in radians
 frame: world       # centred history in world axes (Sec 3.1 as written) | body: rotated into the UAV's heading frame
 density_gate: false  # beyond the paper (env.density_patch > 0 only)
+flag_hold: 0       # beyond the paper: the target flag of the state stays on this many steps after the target was last seen (with algo.correction_gate=target: the prior holds that long after a loss)

@@ -61,6 +61,8 @@ class UAVSearchTrackEnv(EnvBase):
       * ground truth for evaluation: ``uav_position``, ``uav_heading``, ``uav_speed``,
         ``target_position``, ``entropy`` (H_t), ``coverage``, ``step_count`` and
         ``reward_terms`` (search, tracking, loss, collision).
+      * ``target_unseen_steps``: steps since the target was last in view (0 while it is; max_steps + 1
+        before the first sighting of the episode), for ``state.flag_hold``.
     """
 
     batch_locked = True
@@ -136,6 +138,7 @@ class UAVSearchTrackEnv(EnvBase):
             "tgt_ctrl": torch.zeros(n, dtype=torch.long, device=dev),
             "step": torch.zeros(n, dtype=torch.long, device=dev),
             "visible": torch.zeros(n, dtype=torch.bool, device=dev),
+            "unseen": torch.zeros(n, dtype=torch.long, device=dev),
             "history": torch.zeros((n, cfg.history_length, 2), device=dev),
             "entropy": torch.zeros(n, dtype=torch.float64, device=dev),
         }
@@ -172,6 +175,7 @@ class UAVSearchTrackEnv(EnvBase):
             entropy=real(1, dtype=torch.float64),
             coverage=real(1),
             step_count=real(1, dtype=torch.int64),
+            target_unseen_steps=real(1, dtype=torch.int64),
             reward_terms=Composite({k: real(1) for k in REWARD_TERMS}, shape=shape, device=dev),
             shape=shape,
             device=dev,
@@ -189,6 +193,15 @@ class UAVSearchTrackEnv(EnvBase):
         self.action_spec = Bounded(low=low, high=-low, shape=low.shape, device=dev)
         self.reward_spec = Unbounded(shape=(n, 1), device=dev)
         self.full_done_spec = Composite(done=flag(), terminated=flag(), truncated=flag(), shape=shape, device=dev)
+
+    @property
+    def _never_seen(self) -> int:
+        """``target_unseen_steps`` of a world that has not seen its target this episode (max_steps + 1)."""
+        return self.config.max_steps + 1
+
+    def _unseen_at_reset(self, visible: torch.Tensor) -> torch.Tensor:
+        """``target_unseen_steps`` at the start of an episode: 0 if the target is in view, else never seen."""
+        return torch.where(visible, 0, self._never_seen)
 
     # ------------------------------------------------------------------ seeding
     def _set_seed(self, seed: int | None) -> None:
@@ -408,6 +421,7 @@ class UAVSearchTrackEnv(EnvBase):
         self._covered_count[idx] = 0.0
         sense = self._sense(st, idx, update_density=False)
         st["visible"][idx] = sense["target_visible"].squeeze(-1)
+        st["unseen"][idx] = self._unseen_at_reset(st["visible"][idx])
         self._state = st
         if self._last is None:  # construction: allocate, then fill world by world or all at once
             self._last = {
@@ -519,6 +533,7 @@ class UAVSearchTrackEnv(EnvBase):
                 "entropy": st["entropy"][:, None],
                 "coverage": (self._covered_count / self._explorable.clamp(min=1))[:, None],
                 "step_count": st["step"][:, None],
+                "target_unseen_steps": st["unseen"][:, None],
                 "reward_terms": TensorDict(terms, batch_size=[n]),
                 "terminated": terminated,
                 "truncated": truncated,
@@ -637,6 +652,7 @@ class UAVSearchTrackEnv(EnvBase):
         st["entropy"] = sense.pop("entropy")
         visible = sense["target_visible"].squeeze(1)
         st["visible"] = visible
+        st["unseen"] = torch.where(visible, 0, (old["unseen"] + 1).clamp(max=self._never_seen))
         t_idx = step.clamp(max=cfg.max_steps)
         ar = torch.arange(n, device=dev)
         self._uav_track[ar, t_idx] = pos
@@ -696,6 +712,7 @@ class UAVSearchTrackEnv(EnvBase):
         self._target_track[:] = st["tgt_pos"][:, None, :]
         self._last = self._sense(st, all_idx, update_density=False)
         st["visible"] = self._last["target_visible"].squeeze(1)
+        st["unseen"] = self._unseen_at_reset(st["visible"])
         self._state = st
         false = torch.zeros((n, 1), dtype=torch.bool, device=dev)
         return self._output(st, self._last, None, false, false.clone())

@@ -28,6 +28,7 @@ STATE_DEFAULTS: dict[str, Any] = {
     "normalise": True,
     "frame": "body",
     "density_gate": False,
+    "flag_hold": 0,
 }
 
 
@@ -56,6 +57,9 @@ def make_state_transforms(
         raise ValueError(f"state.normalise={norm!r}: must be true or false")
     if not isinstance(cfg["density_gate"], bool):
         raise ValueError(f"state.density_gate={cfg['density_gate']!r}: must be true or false")
+    hold = cfg["flag_hold"]
+    if isinstance(hold, bool) or not isinstance(hold, int) or hold < 0:
+        raise ValueError(f"state.flag_hold={hold!r}: must be an integer >= 0 (steps the target flag stays on)")
     windows = DynamicWindowAverage(cfg["w0"], cfg["d"], cfg["u"], cfg["num_windows"])
     windows.check_history(env_config.history_length)  # at build time, not at the first step
     history_scale = 1.0 / (env_config.uav_speed * env_config.dt * env_config.history_length) if norm else 1.0
@@ -69,6 +73,8 @@ def make_state_transforms(
     cells = env_config.density_patch**2
     if cells:  # beyond the paper: the local density patch d_0 .. after it
         keys += ("density_obs",)
+    if hold:  # beyond the paper: the target flag stays on for flag_hold steps after the target was last seen
+        keys += ("target_unseen_steps",)
     policy_obs = PolicyObservation(
         cfg["num_windows"],
         history_scale=history_scale,
@@ -76,6 +82,7 @@ def make_state_transforms(
         in_keys=keys,
         density_cells=cells,
         density_gate=cfg["density_gate"],
+        flag_hold=hold,
     )
     first = [predictor_fill] if predictor_fill is not None else []
     return Compose(*first, TrajectoryCentering(frame=str(cfg["frame"])), windows, policy_obs)

@@ -156,7 +156,9 @@ class PolicyObservation(_StatelessTransform):
     in-key is the env's ``density_obs`` (beyond the paper), appended as ``d_0 ..``; a prior that does not name
     them gives them zero weight, so the start policy is unchanged. ``density_gate`` sets them to 0 (a value
     the patch never takes) while the target flag or the obstacle flag is on, as for ``phi_s``: the patch then
-    speaks only in free flight and cannot pull a tracking or avoiding UAV away.
+    speaks only in free flight and cannot pull a tracking or avoiding UAV away. With ``flag_hold`` = K > 0 (beyond
+    the paper) the last in-key is the env's ``target_unseen_steps`` and the target flag stays 1 for K steps after
+    the target was last seen (the target entries keep their sentinel, so a prior reading them is unchanged).
     """
 
     def __init__(
@@ -168,16 +170,19 @@ class PolicyObservation(_StatelessTransform):
         out_key: str = "policy_observation",
         density_cells: int = 0,
         density_gate: bool = False,
+        flag_hold: int = 0,
     ) -> None:
         positive_number("state.history_scale", history_scale)
         positive_number("state.rho_scale", rho_scale)
         self.num_windows = integer_at_least("state.num_windows", num_windows)
         self.history_scale, self.rho_scale = float(history_scale), float(rho_scale)
         self.density_cells, self.density_gate = int(density_cells), bool(density_gate)
-        extra = len(in_keys) - 5 - (self.density_cells > 0)
+        self.flag_hold = int(flag_hold)
+        extra = len(in_keys) - 5 - (self.density_cells > 0) - (self.flag_hold > 0)
         if extra not in (0, 1):
             raise ValueError(
-                f"in_keys={list(in_keys)!r}: expected 5 keys, + 1 with the search cue, + 1 with the density patch"
+                f"in_keys={list(in_keys)!r}: expected 5 keys, + 1 with the search cue, + 1 with the density patch,"
+                " + 1 (target_unseen_steps, last) with flag_hold"
             )
         self.search = extra == 1
         super().__init__(in_keys=list(in_keys), out_keys=[out_key])
@@ -191,6 +196,9 @@ class PolicyObservation(_StatelessTransform):
         obst, tgt = next_tensordict.get(o_key), next_tensordict.get(g_key)
         rho_scale = torch.tensor([self.rho_scale, 1.0], dtype=obst.dtype, device=obst.device)
         flag = next_tensordict.get(tv_key).to(obst.dtype)
+        if self.flag_hold > 0:  # seen (or predicted) now, or seen within the last flag_hold steps
+            recent = next_tensordict.get(self.in_keys[-1]) <= self.flag_hold
+            flag = torch.maximum(flag, recent.to(obst.dtype))
         parts = [
             next_tensordict.get(h_key) * self.history_scale,
             obst * rho_scale,
@@ -203,7 +211,7 @@ class PolicyObservation(_StatelessTransform):
         if self.search:
             parts.append(next_tensordict.get(self.in_keys[5]).to(obst.dtype) * free)
         if self.density_cells > 0:
-            patch = next_tensordict.get(self.in_keys[-1]).to(obst.dtype)
+            patch = next_tensordict.get(self.in_keys[-1 - (self.flag_hold > 0)]).to(obst.dtype)
             parts.append(patch * free if self.density_gate else patch)
         state = torch.cat(parts, dim=-1)
         next_tensordict.set(self.out_keys[0], state)

@@ -1,0 +1,63 @@
+"""``target_unseen_steps`` (env) and ``state.flag_hold`` (the target flag held after a loss; beyond the paper)."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from conftest import flag_inputs
+from test_train import ALGO
+
+from uav_torchrl.algos import make_actor, make_env
+from uav_torchrl.algos.diagnostics import prior_action
+from uav_torchrl.algos.factory import ActionBound
+from uav_torchrl.baselines import PriorPolicy
+from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
+from uav_torchrl.transforms import PolicyObservation, make_state_transforms
+
+
+def test_unseen_steps_count_from_the_last_sighting_by_hand():
+    cfg = EnvConfig(max_steps=150)
+    env = UAVSearchTrackEnv(cfg, num_envs=24, seed=5)
+    td = env.rollout(150, PriorPolicy(), break_when_any_done=False)
+    vis = torch.cat((td["target_visible"][:, :1, 0], td["next", "target_visible"][..., 0]), dim=1)
+    got = torch.cat((td["target_unseen_steps"][:, :1, 0], td["next", "target_unseen_steps"][..., 0]), dim=1)
+    assert vis.any() and (~vis).any()
+    for w in range(vis.shape[0]):  # a plain loop: 0 in view, +1 after, never seen = max_steps + 1
+        count = 0 if vis[w, 0] else cfg.max_steps + 1
+        for t in range(vis.shape[1]):
+            if t > 0:
+                count = 0 if vis[w, t] else min(count + 1, cfg.max_steps + 1)
+            assert int(got[w, t]) == count, (w, t)
+
+
+def test_flag_hold_keeps_the_target_flag_on_for_k_steps_after_a_loss():
+    unseen = torch.tensor([[0], [3], [4]])
+    td = flag_inputs(u=unseen)
+    td["tv"] = torch.tensor([[True], [False], [False]])
+    keys = ("h", "o", "g", "ov", "tv", "u")
+    held = PolicyObservation(1, in_keys=keys, flag_hold=3)(td.clone())["policy_observation"]
+    plain = PolicyObservation(1, in_keys=keys[:5])(td.clone())["policy_observation"]
+    assert held[:, 7].tolist() == [1.0, 1.0, 0.0]  # seen now / lost 3 steps ago / 4 steps ago
+    assert plain[:, 7].tolist() == [1.0, 0.0, 0.0]
+    torch.testing.assert_close(held[:, :7], plain[:, :7])  # nothing else changes
+    with pytest.raises(ValueError, match=r"^state.flag_hold=-1"):
+        make_state_transforms(EnvConfig(), {"flag_hold": -1})
+
+
+def test_gate_with_flag_hold_flies_the_prior_for_k_steps_after_a_loss():
+    env = make_env(EnvConfig(max_steps=120), {"flag_hold": 10}, num_envs=16, seed=2)
+    actor = make_actor({**ALGO, "correction_gate": "target"}, env)
+    (bound,) = [m for m in actor.modules() if isinstance(m, ActionBound)]
+    td = env.rollout(120, PriorPolicy(), break_when_any_done=False)
+    obs, unseen = td["policy_observation"].reshape(-1, 30), td["target_unseen_steps"].reshape(-1)
+    torch.manual_seed(0)
+    with torch.no_grad():
+        for p in actor.parameters():
+            p.add_(0.5 * torch.randn_like(p))
+        out = bound(obs)
+    pi0 = prior_action(obs, 12, 10.0, 1.0)
+    recent = (unseen >= 1) & (unseen <= 10)
+    assert recent.any()
+    torch.testing.assert_close(out[recent], pi0[recent], atol=1e-5, rtol=0)  # lost, but within the hold
+    late = unseen > 10
+    assert not torch.allclose(out[late], pi0[late], atol=1e-2)  # after the hold the correction is back
