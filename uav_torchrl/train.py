@@ -655,7 +655,8 @@ def main(cfg: DictConfig) -> float | None:
         result = json.loads(ba.read_text())
         print("  fixed suite, start -> trained actor (mean [95% CI]):")
         for k in COMPARE_FIELDS:
-            s, t = result[k]["start"], result[k]["trained"]
+            # strict JSON stores an undefined mean (e.g. no world ever saw its target) as null
+            s, t = ({q: math.nan if v is None else v for q, v in result[k][x].items()} for x in ("start", "trained"))
             print(
                 f"    {k:15s} {s['mean']:8.3f} [{s['ci_low']:.3f}, {s['ci_high']:.3f}]  ->"
                 f"  {t['mean']:8.3f} [{t['ci_low']:.3f}, {t['ci_high']:.3f}]"
