@@ -14,6 +14,7 @@ pictures: 3             # episode pictures of the first worlds
 video: 0                # episode videos of the first this many worlds (needs the video extra)
 video_format: mp4       # mp4 (imageio-ffmpeg) | gif (Pillow)
 progress: true          # tqdm progress bar
+hold_prior: 0           # beyond the paper, kbddpg checkpoint: fly the prior while the target is known and K steps after it was last seen (0 = as trained)
 compare_start: false    # with a kbddpg checkpoint: also fly its start (the prior behind its GP), paired (before_after.json)
 device: cpu             # cpu | cuda | cuda:N | auto (CUDA when present): env and actor run there
 hydra:

@@ -61,3 +61,28 @@ def test_gate_with_flag_hold_flies_the_prior_for_k_steps_after_a_loss():
     torch.testing.assert_close(out[recent], pi0[recent], atol=1e-5, rtol=0)  # lost, but within the hold
     late = unseen > 10
     assert not torch.allclose(out[late], pi0[late], atol=1e-2)  # after the hold the correction is back
+
+
+@pytest.mark.slow
+def test_hold_prior_gates_a_trained_checkpoint_at_evaluation(tmp_path):
+    from conftest import run_module
+
+    from uav_torchrl.algos import agent_from_checkpoint
+    from uav_torchrl.evaluate import evaluate_policy
+
+    short = ["episodes=1", "env.max_steps=40", "warmup_frames=16", "final_eval_episodes=0", "eval_every=0"]
+    for algo in ("kbddpg", "ddpg"):
+        (tmp_path / algo).mkdir()
+        extra = ["algo.actor_delay_frames=0", "batch_size=16"]
+        assert run_module("uav_torchrl.train", f"algo={algo}", *extra, *short, cwd=tmp_path / algo).returncode == 0
+    ck = str(tmp_path / "kbddpg" / "checkpoint.pt")
+    agent = agent_from_checkpoint(ck, EnvConfig(max_steps=60), hold_prior=5)
+    assert agent.state_config["flag_hold"] == 5
+    (bound,) = [m for m in agent.actor.modules() if isinstance(m, ActionBound)]
+    assert bound.start is not None and bound.gate_columns == (29,)  # the target flag column
+    summary, _ = evaluate_policy("checkpoint", EnvConfig(max_steps=60), 2, suite_seed=3, agent=agent)
+    assert summary["tracking_steps"]["n"] == 2
+    with pytest.raises(ValueError, match=r"^hold_prior=5: needs a kbddpg checkpoint"):
+        agent_from_checkpoint(str(tmp_path / "ddpg" / "checkpoint.pt"), EnvConfig(max_steps=60), hold_prior=5)
+    out = run_module("uav_torchrl.evaluate", "hold_prior=3", "episodes=1", cwd=tmp_path)
+    assert out.returncode != 0 and "hold_prior=3: needs checkpoint=PATH" in out.stderr

@@ -227,6 +227,7 @@ EVALUATE_KEYS = {
     "batch_size": integer(1),
     "suite_seed": integer(0),
     "relocalise_window": integer(1),
+    "hold_prior": integer(0),
     "k_p": number(0),
     "pictures": integer(0),
     "progress": boolean,
@@ -242,6 +243,8 @@ def validate(cfg: DictConfig) -> None:
     validate_config(cfg, EVALUATE_KEYS if not cfg.get("checkpoint") else {**EVALUATE_KEYS, "policy": text})
     if cfg.get("compare_start") and not cfg.get("checkpoint"):
         raise ValueError("compare_start=True: needs checkpoint=PATH (a kbddpg training checkpoint)")
+    if cfg.get("hold_prior") and not cfg.get("checkpoint"):
+        raise ValueError(f"hold_prior={cfg.hold_prior}: needs checkpoint=PATH (a kbddpg training checkpoint)")
 
 
 @hydra.main(version_base=None, config_path=CONF_DIR, config_name="evaluate")
@@ -251,7 +254,8 @@ def main(cfg: DictConfig) -> dict[str, Any]:
     out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
     env_config = EnvConfig.from_any(cfg.env)
     name = "checkpoint" if cfg.get("checkpoint") else str(cfg.policy)
-    agent = agent_from_checkpoint(str(cfg.checkpoint), env_config) if cfg.get("checkpoint") else None
+    hold = int(cfg.get("hold_prior", 0))
+    agent = agent_from_checkpoint(str(cfg.checkpoint), env_config, hold) if cfg.get("checkpoint") else None
     device = resolve_device("device", cfg.get("device", "cpu"))
     summary, data = evaluate_policy(
         name,

@@ -115,14 +115,24 @@ class TrainedAgent:
         return TensorDictSequential(transforms, self.actor)
 
 
-def agent_from_checkpoint(path: str, env_config: EnvConfig) -> TrainedAgent:
-    """The trained agent of a training checkpoint; one ValueError naming ``checkpoint`` if it does not fit."""
+def agent_from_checkpoint(path: str, env_config: EnvConfig, hold_prior: int = 0) -> TrainedAgent:
+    """The trained agent of a training checkpoint; one ValueError naming ``checkpoint`` if it does not fit.
+
+    ``hold_prior`` = K > 0 (beyond the paper; KbDDPG only) flies the prior instead of the trained actor while the
+    target is known and for K steps after it was last seen: ``algo.correction_gate=target state.flag_hold=K``
+    applied to the trained weights at evaluation time (docs/learning.md, fourth round)."""
     from uav_torchrl.algos.factory import make_actor, make_env
 
     state = load_checkpoint(path, None, key="checkpoint")
     cfg = state["config"]
     if "frame" not in (cfg["state"] or {}):  # written before state.frame existed: world-frame history
         cfg["state"] = {**(cfg["state"] or {}), "frame": "world"}
+    if hold_prior:
+        if cfg["algo"].get("name") != "kbddpg":
+            name = cfg["algo"].get("name")
+            raise ValueError(f"hold_prior={hold_prior}: needs a kbddpg checkpoint (a prior to hold), got {name!r}")
+        cfg["algo"] = {**cfg["algo"], "correction_gate": "target"}
+        cfg["state"] = {**cfg["state"], "flag_hold": int(hold_prior)}
     trained_env = EnvConfig.from_any(cfg["env"])  # fills keys added after the checkpoint was written
     observed = {k: getattr(trained_env, k) for k in OBSERVED_ENV_KEYS}
     env = make_env(EnvConfig.from_any(env_config, **observed), cfg["state"], num_envs=1, seed=0)  # specs only
