@@ -342,6 +342,9 @@ def test_correction_gate_outputs_the_prior_exactly_while_its_flag_is_on():
     bound.net.zero_grad()
     bound(obs[::2].clone()).sum().backward()  # only gated rows: no gradient reaches the net
     assert all(p.grad is None or float(p.grad.abs().sum()) == 0 for p in bound.net.parameters())
+    bound.to(torch.float64)  # .to() / casts reach the unregistered reference too (a GPU run moves it)
+    assert all(p.dtype == torch.float64 for p in bound.start.parameters())
+    torch.testing.assert_close(bound(obs.double())[::2], pi0[::2].double(), atol=1e-5, rtol=0)
 
 
 def test_correction_gate_is_kbddpg_only_and_named():

@@ -128,8 +128,8 @@ def agent_from_checkpoint(path: str, env_config: EnvConfig, hold_prior: int = 0)
     if "frame" not in (cfg["state"] or {}):  # written before state.frame existed: world-frame history
         cfg["state"] = {**(cfg["state"] or {}), "frame": "world"}
     if hold_prior:
-        if cfg["algo"].get("name") != "kbddpg":
-            name = cfg["algo"].get("name")
+        name = cfg["algo"].get("name")
+        if name != "kbddpg":
             raise ValueError(f"hold_prior={hold_prior}: needs a kbddpg checkpoint (a prior to hold), got {name!r}")
         cfg["algo"] = {**cfg["algo"], "correction_gate": "target"}
         cfg["state"] = {**cfg["state"], "flag_hold": int(hold_prior)}

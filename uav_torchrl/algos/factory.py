@@ -126,6 +126,13 @@ class ActionBound(nn.Module):
         if self.gate_columns:
             self._start = (start if start is not None else copy.deepcopy(net).requires_grad_(False),)
 
+    def _apply(self, fn: Callable[[torch.Tensor], torch.Tensor], recurse: bool = True) -> ActionBound:
+        """nn.Module's hook behind ``.to()`` / ``.double()``: the gate's unregistered reference moves with it."""
+        super()._apply(fn, recurse)
+        for start in self._start:
+            start._apply(fn, recurse)
+        return self
+
     @property
     def start(self) -> nn.Module | None:
         """The gate's frozen reference network (None without a gate)."""
@@ -137,12 +144,8 @@ class ActionBound(nn.Module):
         out = self.net(obs)
         if not self._start:
             return out
-        start = self._start[0]
-        ref_param = next(start.parameters(), None)
-        if ref_param is not None and ref_param.device != obs.device:
-            start.to(obs.device)
         with torch.no_grad():
-            ref = start(obs)
+            ref = self._start[0](obs)
             open_ = (obs[..., list(self.gate_columns)] < 0.5).all(dim=-1, keepdim=True)
         return torch.where(open_, out, ref)
 
