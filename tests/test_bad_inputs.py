@@ -77,6 +77,7 @@ PREDICT_BAD = {
     "refit_every": 0,
     "accel_window": 2,
     "velocity_window": 1,
+    "fallback_steps": -1,
 }
 ALGO_BAD = {
     "name": "ppo",

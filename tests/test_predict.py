@@ -208,6 +208,46 @@ def test_short_track_cannot_be_predicted():
     assert [o[0] for o in out[3:]] == [SEARCH, SEARCH]
 
 
+def test_fallback_predicts_a_short_track_at_constant_velocity():
+    """predict.fallback_steps: positions 45, 45.5, 46 seen (velocity_window 4 holds 3 of them), then lost."""
+    fill = TargetPredictorFill(
+        ConstantGP(w=4, m=3), AccelerationDataset(w=4, m=3), accel_window=3, m_max=5, fallback_steps=3, learn=False
+    )
+    out = run_script(fill, [1, 1, 1, 0, 0, 0, 0, 0])
+    assert [o[0] for o in out[3:]] == [PREDICT] * 3 + [SEARCH] * 2
+    assert all(o[1] for o in out[3:6]) and not any(o[1] for o in out[6:])
+    for t, x in zip((3, 4, 5), (46.5, 47.0, 47.5), strict=True):  # the line through the seen points, continued
+        rho, phi = out[t][2].tolist()
+        assert rho == pytest.approx(50.0 - x, abs=1e-4) and abs(phi) == pytest.approx(math.pi, abs=1e-4)
+
+
+def test_fallback_from_one_sighting_stands_still_and_works_without_a_fitted_gp():
+    fill = TargetPredictorFill(
+        GPAccelerationPredictor(w=4, m=3), AccelerationDataset(w=4, m=3), accel_window=3, fallback_steps=2, learn=False
+    )
+    out = run_script(fill, [0, 0, 1, 0, 0, 0])  # seen once, at x = 46
+    assert [o[0] for o in out[3:]] == [PREDICT, PREDICT, SEARCH]
+    assert [o[2][0].item() for o in out[3:5]] == pytest.approx([4.0, 4.0], abs=1e-4)
+
+
+def test_fallback_leaves_gp_plans_alone():
+    kw = {"accel_window": 3, "m_max": 5, "learn": False}
+    plain = TargetPredictorFill(ConstantGP(w=4, m=3), AccelerationDataset(w=4, m=3), **kw)
+    paper = run_script(plain, [1] * 8 + [0] * 8)
+    fb = TargetPredictorFill(ConstantGP(w=4, m=3), AccelerationDataset(w=4, m=3), fallback_steps=2, **kw)
+    out = run_script(fb, [1] * 8 + [0] * 8)
+    assert [o[0] for o in out] == [o[0] for o in paper]  # five GP steps, not two fallback steps
+    assert all(torch.equal(a[2], b[2]) for a, b in zip(out, paper, strict=True))
+
+
+def test_bad_fallback_steps_are_named():
+    gp, ds = GPAccelerationPredictor(), AccelerationDataset()
+    with pytest.raises(ValueError, match="predict.fallback_steps=21: at most m_max = 20"):
+        TargetPredictorFill(gp, ds, m_max=20, fallback_steps=21)
+    with pytest.raises(ValueError, match="predict.fallback_steps=-1"):
+        TargetPredictorFill(gp, ds, fallback_steps=-1)
+
+
 @pytest.mark.parametrize("num_envs", [1, 8])
 def test_fill_env_specs(num_envs):
     env = UAVSearchTrackEnv(num_envs=num_envs, seed=0)

@@ -12,3 +12,4 @@ fit_pairs: 1500      # most recent pairs the GP is conditioned on
 refit_every: 10      # finished episodes between refits
 accel_window: 7      # positions per least-squares quadratic giving one observed acceleration (3 = raw 2nd difference)
 velocity_window: 4   # positions per least-squares line giving the start velocity of a prediction
+fallback_steps: 0    # beyond the paper: a loss the GP cannot plan (short track, unfitted GP) is predicted this many steps at constant velocity (0 = paper: search)

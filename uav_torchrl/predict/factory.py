@@ -25,6 +25,7 @@ PREDICT_KEYS = (
     "refit_every",
     "accel_window",
     "velocity_window",
+    "fallback_steps",
 )
 
 
@@ -59,5 +60,6 @@ def make_fill(
         fit_pairs=p["fit_pairs"],
         velocity_window=p["velocity_window"],
         accel_window=p["accel_window"],
+        fallback_steps=int(p.get("fallback_steps", 0)),  # absent in checkpoints written before the key
         **kw,
     )

@@ -51,8 +51,11 @@ class TargetPredictorFill(Transform):
     While predicting, ``target_obs`` holds the predicted relative position and ``target_predicted``
     is set; the world returns to search mode when the predicted position variance exceeds
     ``sigma_thresh`` or after ``m_max`` steps without a new sighting. An unfitted predictor (no data
-    yet) sends a loss straight to search mode: the paper's 0-sample row. Emits ``mode`` (0 search,
-    1 track, 2 predict), ``target_predicted`` and ``target_known`` (visible or predicted).
+    yet) sends a loss straight to search mode: the paper's 0-sample row, as does a loss after fewer than
+    ``w + accel_window - 1`` tracked steps (no full GP input). With ``fallback_steps`` = F > 0 (beyond the
+    paper) such a loss is predicted instead for F steps at constant velocity, from the least-squares line
+    through the observed positions among the last ``velocity_window`` (zero velocity from one). Emits
+    ``mode`` (0 search, 1 track, 2 predict), ``target_predicted`` and ``target_known`` (visible or predicted).
 
     Observed accelerations are logged per episode and given to ``dataset`` when the world resets;
     every ``refit_every`` finished episodes the GP is refitted on the most recent ``fit_pairs``
@@ -70,6 +73,7 @@ class TargetPredictorFill(Transform):
         learn: bool = True,
         velocity_window: int = 4,
         accel_window: int = 7,
+        fallback_steps: int = 0,
     ) -> None:
         super().__init__(in_keys=["target_obs", "target_visible"], out_keys=["target_obs"])
         if (predictor.w, predictor.m) != (dataset.w, dataset.m):
@@ -89,6 +93,9 @@ class TargetPredictorFill(Transform):
         if accel_window > predictor.w + 2:
             raise ValueError(f"predict.accel_window={accel_window}: at most w + 2 = {predictor.w + 2}")
         self._accel_filter = quadratic_accel_filter(accel_window)
+        self.fallback_steps = integer_at_least("predict.fallback_steps", fallback_steps, minimum=0)
+        if fallback_steps > m_max:
+            raise ValueError(f"predict.fallback_steps={fallback_steps}: at most m_max = {m_max}")
         self._since_fit = 0
         self._n = 0
 
@@ -155,6 +162,26 @@ class TargetPredictorFill(Transform):
         self.plan_var[worlds] = torch.cat(variances, dim=1)[:, : self.m_max]
         return ok
 
+    def _fallback(self, worlds: torch.Tensor) -> None:
+        """Constant-velocity plans for ``fallback_steps`` steps for ``worlds`` the GP could not plan."""
+        pts = self.hist[worlds, -1 - self.velocity_window : -1]  # p_{t-k} .. p_{t-1}, NaN where unseen
+        valid = (~pts[..., 0].isnan()).to(pts.dtype)  # [b, k]
+        pts = pts.nan_to_num(0.0)
+        count = valid.sum(dim=1).clamp(min=1)
+        tc = torch.arange(pts.shape[1], dtype=pts.dtype, device=pts.device)[None, :]
+        t_mean = (valid * tc).sum(dim=1) / count
+        p_mean = (valid[..., None] * pts).sum(dim=1) / count[:, None]
+        dt = (tc - t_mean[:, None]) * valid
+        denom = (dt * dt).sum(dim=1)
+        vel = (dt[..., None] * (pts - p_mean[:, None])).sum(dim=1) / denom.clamp(min=1e-12)[:, None]
+        vel = torch.where((denom > 0)[:, None], vel, torch.zeros_like(vel))  # one point: stand still
+        pos = p_mean + vel * (tc[0, -1] - t_mean)[:, None]  # the line at t - 1
+        ahead = torch.arange(1, self.m_max + 1, dtype=pts.dtype, device=pts.device)
+        self.plan[worlds] = pos[:, None] + ahead[None, :, None] * vel[:, None]
+        var = torch.full((len(worlds), self.m_max), math.inf, device=pts.device)
+        var[:, : self.fallback_steps] = 0.0
+        self.plan_var[worlds] = var
+
     # ---------------------------------------------------------------- TorchRL hooks
     def _call(self, td: TensorDictBase) -> TensorDictBase:
         n = td.shape[0]
@@ -176,6 +203,9 @@ class TargetPredictorFill(Transform):
         if lost.any():
             worlds = lost.nonzero().squeeze(1)
             planned = self._predict(worlds, step[worlds])
+            if self.fallback_steps and not planned.all():
+                self._fallback(worlds[~planned])
+                planned = torch.ones_like(planned)
             new_mode[worlds] = torch.where(planned, PREDICT, SEARCH)
             self.k[worlds] = 0
         k = self.k.clamp(max=self.m_max - 1)
