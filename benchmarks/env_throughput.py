@@ -8,7 +8,9 @@ action collides often, so resets are frequent). Prints the per-step cost ratio s
 
 ``--reference`` also times ``reference_env.LiteralEnv`` (one world in numpy, the paper's formulas literally:
 full-map density update and entropy sum every step) on default maps in the same run and prints the batched
-env's throughput at 1024 worlds as a multiple of it (issue 13 targets: >= 20x step only, >= 15x with resets).
+env's throughput at 1024 worlds as a multiple of it (issue 13 targets: >= 20x step only, >= 15x with resets),
+with resets also for ``env.map_bank`` (``--map-bank``, default 256: maps drawn once, reused on resets).
+``--reference-only`` skips the size/num_envs table.
 """
 
 from __future__ import annotations
@@ -44,8 +46,10 @@ def reference_steps_per_second(steps: int, size: int = 125, seed: int = 0) -> fl
     return done / elapsed
 
 
-def steps_per_second(num_envs: int, size: int, steps: int, reset: bool = True, compile_fov: bool = False) -> float:
-    env = UAVSearchTrackEnv(num_envs=num_envs, size=size, seed=0, compile_fov=compile_fov)
+def steps_per_second(
+    num_envs: int, size: int, steps: int, reset: bool = True, compile_fov: bool = False, map_bank: int = 0
+) -> float:
+    env = UAVSearchTrackEnv(num_envs=num_envs, size=size, seed=0, compile_fov=compile_fov, map_bank=map_bank)
     td = env.reset()
     td["action"] = torch.full((num_envs, 1), 0.1)
     action = td["action"].clone()
@@ -68,29 +72,34 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: torch default)")
     parser.add_argument("--compile", action="store_true", help="also time env.compile_fov=true at 1024 worlds")
     parser.add_argument("--reference", action="store_true", help="also time the literal numpy single-world env")
+    parser.add_argument("--reference-only", action="store_true", help="only the reference comparison")
+    parser.add_argument("--map-bank", type=int, default=256, help="env.map_bank of the reference comparison's bank row")
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, {args.steps} steps each")
-    print(f"{'num_envs':>9} {'size':>5} {'step':>12} {'step+reset':>12}   (env-steps/s)")
     rates: dict[tuple[int, int], float] = {}
-    for n in (1, 16, 256, 1024):
-        for size in (125, 300):
-            steps = args.steps if n >= 16 else args.steps * 4
-            rates[n, size] = r = steps_per_second(n, size, steps, reset=False)
-            with_reset = steps_per_second(n, size, steps)
-            print(f"{n:>9} {size:>5} {r:>12,.0f} {with_reset:>12,.0f}")
-    print("\nper-step cost ratio size 300 / size 125, env.step only (target <= 1.3):")
-    for n in (1, 16, 256, 1024):
-        print(f"  num_envs={n:<5} {rates[n, 125] / rates[n, 300]:.3f}")
-    print(f"\nnum_envs=1024 size=125: {rates[1024, 125]:,.0f} env-steps/s (target >= 100,000)")
-    if args.reference:
+    if not args.reference_only:
+        print(f"{'num_envs':>9} {'size':>5} {'step':>12} {'step+reset':>12}   (env-steps/s)")
+        for n in (1, 16, 256, 1024):
+            for size in (125, 300):
+                steps = args.steps if n >= 16 else args.steps * 4
+                rates[n, size] = r = steps_per_second(n, size, steps, reset=False)
+                with_reset = steps_per_second(n, size, steps)
+                print(f"{n:>9} {size:>5} {r:>12,.0f} {with_reset:>12,.0f}")
+        print("\nper-step cost ratio size 300 / size 125, env.step only (target <= 1.3):")
+        for n in (1, 16, 256, 1024):
+            print(f"  num_envs={n:<5} {rates[n, 125] / rates[n, 300]:.3f}")
+        print(f"\nnum_envs=1024 size=125: {rates[1024, 125]:,.0f} env-steps/s (target >= 100,000)")
+    if args.reference or args.reference_only:
         ref = reference_steps_per_second(args.steps * 10)
-        step_only = rates[1024, 125]
+        step_only = rates.get((1024, 125)) or steps_per_second(1024, 125, args.steps, reset=False)
         with_reset = steps_per_second(1024, 125, args.steps)
+        banked = steps_per_second(1024, 125, args.steps, map_bank=args.map_bank)
         print(f"\nliteral numpy single-world env (reference_env.py), size 125: {ref:,.0f} env-steps/s")
         print(f"  batched, 1024 worlds, step only:  {step_only / ref:6.1f}x the reference (target >= 20)")
         print(f"  batched, 1024 worlds, with reset: {with_reset / ref:6.1f}x the reference (target >= 15)")
+        print(f"  same, env.map_bank={args.map_bank}:     {banked / ref:6.1f}x the reference")
     if args.compile:
         print("\ncompile_fov=true (torch.compile of the FOV kernel), num_envs=1024:")
         for size in (125, 300):

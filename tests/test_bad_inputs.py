@@ -51,6 +51,7 @@ ENV_BAD = {
     "search_distance_weight": -0.3,
     "privileged_blocks": -1,
     "density_patch": 16,
+    "map_bank": -1,
     "density_patch_span": 0.0,
 }
 STATE_BAD = {

@@ -55,6 +55,25 @@ def test_set_seed_reproduces_maps():
     assert not (env.world_maps(1)["obstacle"] == m1).all()
 
 
+def test_map_bank_reuses_its_maps_and_follows_the_seed():
+    env = UAVSearchTrackEnv(num_envs=16, seed=3, map_bank=3)
+    bank = [m.numpy() for m in env._bank[0]]
+    seen = set()
+    for _ in range(4):
+        env.reset()
+        for w in range(16):
+            match = [i for i, b in enumerate(bank) if (env.world_maps(w)["obstacle"] == b).all()]
+            assert len(match) == 1  # every world flies one of the three bank maps
+            seen.add(match[0])
+    assert seen == {0, 1, 2}
+    again = UAVSearchTrackEnv(num_envs=16, seed=3, map_bank=3)
+    assert all(torch.equal(a, b) for a, b in zip(env._bank[0], again._bank[0], strict=True))
+    env.set_seed(4)
+    assert not torch.equal(env._bank[0], again._bank[0])
+    with pytest.raises(ValueError, match="env.map_bank=3: not with world_seeds"):
+        UAVSearchTrackEnv(num_envs=2, map_bank=3, world_seeds=[0, 1])
+
+
 def test_partial_reset_changes_only_masked_worlds():
     env = UAVSearchTrackEnv(num_envs=4, seed=2)
     td = env.reset()

@@ -35,6 +35,7 @@ target_controls:        # set L of (acceleration, heading rate) controls of the 
 target_p_l: 0.9         # p_l: probability of keeping the current control (others share 1 - p_l)
 target_lookahead: 4.0   # velocity-obstacle horizon: the target keeps this free distance ahead (cells)
 compile_fov: false       # torch.compile the per-step FOV kernel: ~1.5x faster steps after ~20 s compiling
+map_bank: 0              # > 0: draw this many maps (obstacles, occlusions) once and reuse them on resets: cheaper resets, fewer maps; not with the evaluation suite
 # beyond the paper (issue 12, docs/learning.md): a search cue from the information density; 0 = off (the paper)
 search_block: 0          # > 0: emit search_obs = bearing phi_s to the least-visited block of this side (cells)
 search_distance_weight: 0.3  # block score: mean density / uniform + this * distance / size

@@ -54,6 +54,7 @@ class EnvConfig:
     target_p_l: float = 0.9  # self-transition probability p_l of the control Markov chain
     target_lookahead: float = 4.0  # velocity-obstacle horizon: free distance the target keeps ahead
     compile_fov: bool = False  # torch.compile the per-step FOV kernel (~1.5x faster steps, ~20 s to compile)
+    map_bank: int = 0  # > 0: draw this many maps at construction and reuse them on resets (0: a new map each reset)
     # --- beyond the paper (issue 12): a search cue read from the information density --------------
     search_block: int = 0  # > 0: emit search_obs, the bearing to the least-visited block of this side (cells)
     search_distance_weight: float = 0.3  # block score: mean density / uniform + this * distance / M
@@ -180,6 +181,8 @@ class EnvConfig:
             bad("target_lookahead", "must be positive")
         if not isinstance(self.compile_fov, bool):
             bad("compile_fov", "must be true or false")
+        if not 0 <= number("map_bank", integer=True) <= 100_000:
+            bad("map_bank", "must lie in [0, 100000] (0: a new map on every reset)")
         if not 0 <= number("search_block", integer=True) <= self.size:
             bad("search_block", f"must lie in [0, size = {self.size}] (0: off)")
         if number("search_distance_weight") < 0:

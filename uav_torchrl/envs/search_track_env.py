@@ -96,6 +96,10 @@ class UAVSearchTrackEnv(EnvBase):
             if len(seeds) != n or not all(isinstance(x, int) and not isinstance(x, bool) for x in seeds):
                 raise ValueError(f"world_seeds: expected {n} integers (one per world), got {seeds!r}")
             self._world_gens = [torch.Generator(device=dev).manual_seed(x % (2**63)) for x in seeds]
+            if cfg.map_bank:
+                raise ValueError(
+                    f"env.map_bank={cfg.map_bank}: not with world_seeds (each suite world draws its map from its seed)"
+                )
 
         m, p = cfg.size, cfg.pad
         self._m, self._p, self._side = m, p, m + 2 * p
@@ -147,7 +151,8 @@ class UAVSearchTrackEnv(EnvBase):
         b = cfg.privileged_blocks  # B x B blocks of about M / B cells (the last may be shorter)
         self._priv_pool = self._search_blocks(m, math.ceil(m / b), dev)[0] if b > 0 else None
         self._make_specs()
-        # Lay out every world now: impossible obstacle settings fail here, at construction.
+        # Lay out every world now: impossible obstacle settings fail here, at construction (the bank first).
+        self._bank = self._layout(cfg.map_bank) if cfg.map_bank else None
         self._new_worlds(torch.arange(n, device=dev))
 
     # ------------------------------------------------------------------ specs
@@ -208,6 +213,8 @@ class UAVSearchTrackEnv(EnvBase):
         if seed is None:
             seed = int(torch.empty((), dtype=torch.int64).random_().item())
         self._generator.manual_seed(int(seed) % (2**63))
+        if getattr(self, "_bank", None) is not None:  # the bank, too, follows the seed
+            self._bank = self._layout(self.config.map_bank)
 
     def reseed_worlds(self, seeds: Sequence[int]) -> None:
         """Restart each world's own generator from ``seeds[i]`` mid-episode (common random numbers from here
@@ -394,7 +401,11 @@ class UAVSearchTrackEnv(EnvBase):
 
     def _new_worlds_drawn(self, idx: torch.Tensor) -> None:
         cfg, g, dev, m, p, k = self.config, self._generator, self.device, self._m, self._p, len(idx)
-        obstacle, occlusion = self._layout(k)
+        if self._bank is None:
+            obstacle, occlusion = self._layout(k)
+        else:  # env.map_bank: a map drawn at construction, chosen at random (rasterising is most of a reset)
+            pick = torch.randint(len(self._bank[0]), (k,), generator=g, device=dev)
+            obstacle, occlusion = self._bank[0][pick], self._bank[1][pick]
         cells = torch.full((k, self._side, self._side), _OBSTACLE | _COVERED, dtype=torch.uint8, device=dev)
         cells[:, p : p + m, p : p + m] = obstacle.to(torch.uint8) * (_OBSTACLE | _COVERED)
         self._cells[idx] = cells
