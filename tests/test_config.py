@@ -243,3 +243,20 @@ def test_density_search_preset_sets_its_two_keys_over_the_defaults():
     validate(preset)
     rest = {k: v for k, v in OmegaConf.to_container(preset).items() if k not in ("env", "algo")}
     assert rest == {k: v for k, v in OmegaConf.to_container(plain).items() if k not in ("env", "algo")}
+
+
+def test_density_fallback_preset_sets_its_three_keys_over_the_defaults():
+    from hydra import compose, initialize_config_dir
+
+    from uav_torchrl.train import validate
+
+    conf = Path(__file__).resolve().parent.parent / "conf"
+    with initialize_config_dir(config_dir=str(conf), version_base=None):
+        plain = compose(config_name="train")
+        preset = compose(config_name="train", overrides=["+preset=density_fallback"])
+    assert (plain.env.density_patch, plain.algo.gamma, plain.predict.fallback_steps) == (0, 0.99, 0)
+    assert (preset.env.density_patch, preset.algo.gamma, preset.predict.fallback_steps) == (5, 0.9, 20)
+    validate(preset)
+    a, b = OmegaConf.to_container(plain), OmegaConf.to_container(preset)
+    a["env"]["density_patch"], a["algo"]["gamma"], a["predict"]["fallback_steps"] = 5, 0.9, 20
+    assert a == b
