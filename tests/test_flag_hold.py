@@ -86,3 +86,14 @@ def test_hold_prior_gates_a_trained_checkpoint_at_evaluation(tmp_path):
         agent_from_checkpoint(str(tmp_path / "ddpg" / "checkpoint.pt"), EnvConfig(max_steps=60), hold_prior=5)
     out = run_module("uav_torchrl.evaluate", "hold_prior=3", "episodes=1", cwd=tmp_path)
     assert out.returncode != 0 and "hold_prior=3: needs checkpoint=PATH" in out.stderr
+
+
+def test_all_optional_in_keys_together_land_in_their_columns():
+    """search cue, density patch and target_unseen_steps at once: each read from its own in-key."""
+    td = flag_inputs(s=torch.full((3, 1), 0.5), d=torch.arange(12.0).reshape(3, 4), u=torch.tensor([[9], [1], [9]]))
+    keys = ("h", "o", "g", "ov", "tv", "s", "d", "u")
+    state = PolicyObservation(1, in_keys=keys, density_cells=4, flag_hold=2)(td)["policy_observation"]
+    assert state.shape == (3, 2 + 6 + 1 + 4)
+    assert state[:, 7].tolist() == [0.0, 1.0, 1.0]  # world 1: lost 1 step ago (held); world 2: in view
+    assert state[:, 8].tolist() == [0.5, 0.0, 0.0]  # phi_s only in free flight (the held flag counts)
+    torch.testing.assert_close(state[:, 9:], td["d"])

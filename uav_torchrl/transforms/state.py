@@ -185,6 +185,17 @@ class PolicyObservation(_StatelessTransform):
                 " + 1 (target_unseen_steps, last) with flag_hold"
             )
         self.search = extra == 1
+        # positions of the optional in-keys, in their fixed order after the five base keys (one place)
+        order = [
+            name
+            for name, on in (
+                ("search", self.search),
+                ("density", self.density_cells > 0),
+                ("unseen", self.flag_hold > 0),
+            )
+            if on
+        ]
+        self._at = {name: 5 + i for i, name in enumerate(order)}
         super().__init__(in_keys=list(in_keys), out_keys=[out_key])
 
     @property
@@ -197,7 +208,7 @@ class PolicyObservation(_StatelessTransform):
         rho_scale = torch.tensor([self.rho_scale, 1.0], dtype=obst.dtype, device=obst.device)
         flag = next_tensordict.get(tv_key).to(obst.dtype)
         if self.flag_hold > 0:  # seen (or predicted) now, or seen within the last flag_hold steps
-            recent = next_tensordict.get(self.in_keys[-1]) <= self.flag_hold
+            recent = next_tensordict.get(self.in_keys[self._at["unseen"]]) <= self.flag_hold
             flag = torch.maximum(flag, recent.to(obst.dtype))
         parts = [
             next_tensordict.get(h_key) * self.history_scale,
@@ -209,9 +220,9 @@ class PolicyObservation(_StatelessTransform):
         if self.search or self.density_gate:
             free = (1 - flag) * (1 - parts[3])  # neither the target nor an obstacle in view
         if self.search:
-            parts.append(next_tensordict.get(self.in_keys[5]).to(obst.dtype) * free)
+            parts.append(next_tensordict.get(self.in_keys[self._at["search"]]).to(obst.dtype) * free)
         if self.density_cells > 0:
-            patch = next_tensordict.get(self.in_keys[-1 - (self.flag_hold > 0)]).to(obst.dtype)
+            patch = next_tensordict.get(self.in_keys[self._at["density"]]).to(obst.dtype)
             parts.append(patch * free if self.density_gate else patch)
         state = torch.cat(parts, dim=-1)
         next_tensordict.set(self.out_keys[0], state)
