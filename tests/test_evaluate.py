@@ -226,7 +226,7 @@ def test_evaluate_writes_videos_that_read_back(tmp_path, fmt):
         )
 
 
-def test_compare_start_reproduces_the_training_before_after(tmp_path):
+def test_compare_start_reproduces_the_training_before_after(tmp_path, monkeypatch):
     import json
 
     from test_train import cfg_for
@@ -249,6 +249,18 @@ def test_compare_start_reproduces_the_training_before_after(tmp_path):
     for k in ("tracking_steps", "reward"):
         for part in ("start", "trained"):
             assert again[k][part]["mean"] == pytest.approx(logged[k][part]["mean"], abs=1e-4)
+    # the start of an agent read by agent_from_checkpoint needs no second read of the checkpoint
+    import uav_torchrl.algos.checkpoint as checkpoint_module
+
+    agent = agent_from_checkpoint(ck, env_config)
+    assert agent.algo is not None and agent.algo["name"] == "kbddpg"
+
+    def no_read(*args, **kwargs):
+        raise AssertionError("checkpoint read twice")
+
+    monkeypatch.setattr(checkpoint_module, "load_checkpoint", no_read)
+    start = start_agent_from_checkpoint(ck, env_config, agent)
+    assert start.actor is not agent.actor
 
 
 def test_compare_start_needs_a_checkpoint():

@@ -209,8 +209,12 @@ def start_agent_from_checkpoint(
 
     if trained is None:
         trained = agent_from_checkpoint(path, env_config)
-    if algo is None:
-        algo = load_checkpoint(path, None, key="checkpoint")["config"]["algo"]
+    if algo is None:  # a TrainedAgent from agent_from_checkpoint carries it; read the file only otherwise
+        algo = (
+            trained.algo
+            if trained.algo is not None
+            else load_checkpoint(path, None, key="checkpoint")["config"]["algo"]
+        )
     if algo.get("name") != "kbddpg":
         raise ValueError(
             f"compare_start=true: needs a kbddpg checkpoint (its start is the prior), got {algo.get('name')!r}"

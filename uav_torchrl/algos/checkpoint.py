@@ -94,6 +94,7 @@ class TrainedAgent:
     predict: Mapping[str, Any] | None = None  # conf/predict keys; None = trained without the predictor
     predictor_state: Mapping[str, Any] | None = None
     observed_env: Mapping[str, Any] | None = None  # OBSERVED_ENV_KEYS of the training env
+    algo: Mapping[str, Any] | None = None  # the checkpoint's algo keys as trained (its start is built from them)
 
     def env_config(self, env_config: EnvConfig) -> EnvConfig:
         """``env_config`` with the training env's observation keys (the search cue), so the state fits the actor."""
@@ -127,6 +128,7 @@ def agent_from_checkpoint(path: str, env_config: EnvConfig, hold_prior: int = 0)
     cfg = state["config"]
     if "frame" not in (cfg["state"] or {}):  # written before state.frame existed: world-frame history
         cfg["state"] = {**(cfg["state"] or {}), "frame": "world"}
+    trained_algo = dict(cfg["algo"])  # before any evaluation-time change below
     if hold_prior:
         name = cfg["algo"].get("name")
         if name != "kbddpg":
@@ -142,4 +144,4 @@ def agent_from_checkpoint(path: str, env_config: EnvConfig, hold_prior: int = 0)
     except RuntimeError as err:
         raise ValueError(f"checkpoint={path!r}: the actor does not fit this env ({err})") from err
     predict = cfg["predict"] if state.get("predictor") is not None else None
-    return TrainedAgent(actor, cfg["state"], predict, state.get("predictor"), observed)
+    return TrainedAgent(actor, cfg["state"], predict, state.get("predictor"), observed, trained_algo)
