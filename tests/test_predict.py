@@ -6,6 +6,8 @@ import math
 
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from tensordict import TensorDict
 from torchrl.envs import TransformedEnv
 from torchrl.envs.utils import check_env_specs
@@ -238,6 +240,29 @@ def test_fallback_leaves_gp_plans_alone():
     out = run_script(fb, [1] * 8 + [0] * 8)
     assert [o[0] for o in out] == [o[0] for o in paper]  # five GP steps, not two fallback steps
     assert all(torch.equal(a[2], b[2]) for a, b in zip(out, paper, strict=True))
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    start=st.tuples(st.floats(-50, 50), st.floats(-50, 50)),
+    vel=st.tuples(st.floats(-2, 2), st.floats(-2, 2)),
+    seen=st.lists(st.booleans(), min_size=4, max_size=4).filter(lambda v: v[-1]),
+)
+def test_fallback_continues_any_noise_free_line_through_the_seen_points(start, vel, seen):
+    """Positions p_j = start + j vel at the seen steps among the last four (the newest always seen): the plan
+    is p_{t-1} + k vel for k = 1.. when two or more were seen, p_{t-1} held when only one was."""
+    gp, data = ConstantGP(w=4, m=3), AccelerationDataset(w=4, m=3)
+    fill = TargetPredictorFill(gp, data, accel_window=3, m_max=6, fallback_steps=6)
+    fill._alloc(1, 50, torch.device("cpu"))
+    s0, v = torch.tensor(start), torch.tensor(vel)
+    for j, on in enumerate(seen):  # hist[:, -5:-1] = p_{t-4} .. p_{t-1}; hist[:, -1] = now (lost)
+        fill.hist[0, -5 + j] = s0 + j * v if on else float("nan")
+    fill._fallback(torch.tensor([0]))
+    last = s0 + 3 * v
+    k = torch.arange(1, 7, dtype=torch.float32)[:, None]
+    expected = last + k * v if sum(seen) >= 2 else last.expand(6, 2)
+    torch.testing.assert_close(fill.plan[0], expected, atol=1e-3, rtol=1e-4)
+    assert (fill.plan_var[0] == 0).all()
 
 
 def test_bad_fallback_steps_are_named():
