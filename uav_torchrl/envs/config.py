@@ -181,8 +181,8 @@ class EnvConfig:
             bad("target_lookahead", "must be positive")
         if not isinstance(self.compile_fov, bool):
             bad("compile_fov", "must be true or false")
-        if not 0 <= number("map_bank", integer=True) <= 100_000:
-            bad("map_bank", "must lie in [0, 100000] (0: a new map on every reset)")
+        if not 0 <= number("map_bank", integer=True) <= 10_000:  # the bank holds 2 x map_bank x size^2 bytes
+            bad("map_bank", "must lie in [0, 10000] (0: a new map on every reset)")
         if not 0 <= number("search_block", integer=True) <= self.size:
             bad("search_block", f"must lie in [0, size = {self.size}] (0: off)")
         if number("search_distance_weight") < 0:
