@@ -57,9 +57,7 @@ def make_state_transforms(
         raise ValueError(f"state.normalise={norm!r}: must be true or false")
     if not isinstance(cfg["density_gate"], bool):
         raise ValueError(f"state.density_gate={cfg['density_gate']!r}: must be true or false")
-    hold = cfg["flag_hold"]
-    if isinstance(hold, bool) or not isinstance(hold, int) or hold < 0:
-        raise ValueError(f"state.flag_hold={hold!r}: must be an integer >= 0 (steps the target flag stays on)")
+    hold = cfg["flag_hold"]  # checked by PolicyObservation (steps the target flag stays on)
     windows = DynamicWindowAverage(cfg["w0"], cfg["d"], cfg["u"], cfg["num_windows"])
     windows.check_history(env_config.history_length)  # at build time, not at the first step
     history_scale = 1.0 / (env_config.uav_speed * env_config.dt * env_config.history_length) if norm else 1.0

@@ -177,7 +177,7 @@ class PolicyObservation(_StatelessTransform):
         self.num_windows = integer_at_least("state.num_windows", num_windows)
         self.history_scale, self.rho_scale = float(history_scale), float(rho_scale)
         self.density_cells, self.density_gate = int(density_cells), bool(density_gate)
-        self.flag_hold = int(flag_hold)
+        self.flag_hold = integer_at_least("state.flag_hold", flag_hold, minimum=0)
         extra = len(in_keys) - 5 - (self.density_cells > 0) - (self.flag_hold > 0)
         if extra not in (0, 1):
             raise ValueError(
