@@ -37,6 +37,24 @@ def quadratic_accel_filter(k: int) -> torch.Tensor:
     return (2 * torch.linalg.pinv(design)[2]).float()
 
 
+def line_through_seen(pts: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Position at the last step and velocity [n, 2] of the least-squares line through the positions
+    ``pts`` [n, k, 2] (equally spaced in time, oldest first), skipping NaN (unseen) ones; velocity 0 where only
+    one was seen. A raw difference of two noisy positions is dominated by the sensing noise; a long line lags a
+    turn."""
+    valid = (~pts[..., 0].isnan()).to(pts.dtype)  # [n, k]
+    pts = pts.nan_to_num(0.0)
+    count = valid.sum(dim=1).clamp(min=1)
+    tc = torch.arange(pts.shape[1], dtype=pts.dtype, device=pts.device)[None, :]
+    t_mean = (valid * tc).sum(dim=1) / count
+    p_mean = (valid[..., None] * pts).sum(dim=1) / count[:, None]
+    dt = (tc - t_mean[:, None]) * valid
+    denom = (dt * dt).sum(dim=1)
+    vel = (dt[..., None] * (pts - p_mean[:, None])).sum(dim=1) / denom.clamp(min=1e-12)[:, None]
+    vel = torch.where((denom > 0)[:, None], vel, torch.zeros_like(vel))  # one point: stand still
+    return p_mean + vel * (tc[0, -1] - t_mean)[:, None], vel
+
+
 class TargetPredictorFill(Transform):
     """Fills the target observation with the GP prediction while a tracked target is lost.
 
@@ -141,12 +159,7 @@ class TargetPredictorFill(Transform):
         worlds, x = worlds[ok], x[ok]
         # p_{t-1} and v_{t-1} from a least-squares line through the last k observed positions: a raw
         # difference of two noisy positions is dominated by the sensing noise, a long line lags a turn
-        pts = self.hist[worlds, -1 - self.velocity_window : -1]  # p_{t-k} .. p_{t-1}
-        tc = torch.arange(pts.shape[1], dtype=pts.dtype, device=pts.device)
-        tc = tc - tc.mean()
-        mean_p = pts.mean(dim=1)
-        vel = (tc[None, :, None] * (pts - mean_p[:, None])).sum(dim=1) / (tc * tc).sum()
-        pos = mean_p + vel * tc[-1]
+        pos, vel = line_through_seen(self.hist[worlds, -1 - self.velocity_window : -1])  # p_{t-k} .. p_{t-1}
         plans, variances, var_acc = [], [], torch.zeros(len(worlds), device=x.device)
         for _ in range(math.ceil(self.m_max / m)):  # autoregressive beyond m steps
             mean, var = self.predictor.predict(x.flatten(1).cpu())  # the GP (small, float64) lives on the CPU
@@ -164,21 +177,10 @@ class TargetPredictorFill(Transform):
 
     def _fallback(self, worlds: torch.Tensor) -> None:
         """Constant-velocity plans for ``fallback_steps`` steps for ``worlds`` the GP could not plan."""
-        pts = self.hist[worlds, -1 - self.velocity_window : -1]  # p_{t-k} .. p_{t-1}, NaN where unseen
-        valid = (~pts[..., 0].isnan()).to(pts.dtype)  # [b, k]
-        pts = pts.nan_to_num(0.0)
-        count = valid.sum(dim=1).clamp(min=1)
-        tc = torch.arange(pts.shape[1], dtype=pts.dtype, device=pts.device)[None, :]
-        t_mean = (valid * tc).sum(dim=1) / count
-        p_mean = (valid[..., None] * pts).sum(dim=1) / count[:, None]
-        dt = (tc - t_mean[:, None]) * valid
-        denom = (dt * dt).sum(dim=1)
-        vel = (dt[..., None] * (pts - p_mean[:, None])).sum(dim=1) / denom.clamp(min=1e-12)[:, None]
-        vel = torch.where((denom > 0)[:, None], vel, torch.zeros_like(vel))  # one point: stand still
-        pos = p_mean + vel * (tc[0, -1] - t_mean)[:, None]  # the line at t - 1
-        ahead = torch.arange(1, self.m_max + 1, dtype=pts.dtype, device=pts.device)
+        pos, vel = line_through_seen(self.hist[worlds, -1 - self.velocity_window : -1])  # NaN where unseen
+        ahead = torch.arange(1, self.m_max + 1, dtype=pos.dtype, device=pos.device)
         self.plan[worlds] = pos[:, None] + ahead[None, :, None] * vel[:, None]
-        var = torch.full((len(worlds), self.m_max), math.inf, device=pts.device)
+        var = torch.full((len(worlds), self.m_max), math.inf, device=pos.device)
         var[:, : self.fallback_steps] = 0.0
         self.plan_var[worlds] = var
 
