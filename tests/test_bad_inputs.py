@@ -53,6 +53,7 @@ ENV_BAD = {
     "density_patch": 16,
     "map_bank": -1,
     "density_patch_span": 0.0,
+    "obstacle_bearing_power": -1.0,
 }
 STATE_BAD = {
     "w0": 0,

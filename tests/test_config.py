@@ -245,7 +245,19 @@ def test_density_search_preset_sets_its_two_keys_over_the_defaults():
     assert rest == {k: v for k, v in OmegaConf.to_container(plain).items() if k not in ("env", "algo")}
 
 
-def test_density_fallback_preset_sets_its_three_keys_over_the_defaults():
+PRESETS = {  # conf/preset: each sets exactly these keys over the defaults
+    "density_fallback": {"env.density_patch": 5, "algo.gamma": 0.9, "predict.fallback_steps": 20},
+    "density_fallback_bearing": {
+        "env.density_patch": 5,
+        "env.obstacle_bearing_power": 2.0,
+        "algo.gamma": 0.9,
+        "predict.fallback_steps": 20,
+    },
+}
+
+
+@pytest.mark.parametrize("name", sorted(PRESETS))
+def test_fallback_presets_set_exactly_their_keys_over_the_defaults(name):
     from hydra import compose, initialize_config_dir
 
     from uav_torchrl.train import validate
@@ -253,10 +265,11 @@ def test_density_fallback_preset_sets_its_three_keys_over_the_defaults():
     conf = Path(__file__).resolve().parent.parent / "conf"
     with initialize_config_dir(config_dir=str(conf), version_base=None):
         plain = compose(config_name="train")
-        preset = compose(config_name="train", overrides=["+preset=density_fallback"])
-    assert (plain.env.density_patch, plain.algo.gamma, plain.predict.fallback_steps) == (0, 0.99, 0)
-    assert (preset.env.density_patch, preset.algo.gamma, preset.predict.fallback_steps) == (5, 0.9, 20)
+        preset = compose(config_name="train", overrides=[f"+preset={name}"])
     validate(preset)
     a, b = OmegaConf.to_container(plain), OmegaConf.to_container(preset)
-    a["env"]["density_patch"], a["algo"]["gamma"], a["predict"]["fallback_steps"] = 5, 0.9, 20
-    assert a == b
+    for dotted, value in PRESETS[name].items():
+        group, key = dotted.split(".")
+        assert a[group][key] != value  # the preset changes it ...
+        a[group][key] = value
+    assert a == b  # ... and nothing else

@@ -43,3 +43,5 @@ privileged_blocks: 0      # > 0 (beyond the paper): emit privileged_obs for an a
 # beyond the paper (issue 12, session 5): the local information density in the actor's state; 0 = off (the paper)
 density_patch: 0          # K > 0: emit density_obs, Phi * A / (1 + Phi * A) on a K x K body-frame grid; state entries d_0 ..
 density_patch_span: 2.0   # the grid spans +- this many FOV radii ahead/behind and left/right
+# beyond the paper (issue 12, session 8): phi_o to the d^-p weighted mean of the obstacle cells within R (no flip in a corner)
+obstacle_bearing_power: 0.0  # 0 = the paper: phi_o is the bearing of the nearest obstacle cell

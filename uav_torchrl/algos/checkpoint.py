@@ -20,7 +20,13 @@ CHECKPOINT_FORMAT = 2
 #: checkpoint entries that must equal the resuming run's config (the episode count may grow)
 CONFIG_SECTIONS = ("algo", "env", "state", "predict")
 #: env keys that shape what the actor observes: a trained agent is evaluated with its own values
-OBSERVED_ENV_KEYS = ("search_block", "search_distance_weight", "density_patch", "density_patch_span")
+OBSERVED_ENV_KEYS = (
+    "search_block",
+    "search_distance_weight",
+    "density_patch",
+    "density_patch_span",
+    "obstacle_bearing_power",
+)
 
 
 def save_checkpoint(path: Path, state: dict[str, Any]) -> None:

@@ -63,6 +63,8 @@ class EnvConfig:
     # --- beyond the paper (issue 12, session 5): the local information density in the actor's state -----
     density_patch: int = 0  # K > 0: emit density_obs, Phi sampled on a K x K grid in the UAV's body frame
     density_patch_span: float = 2.0  # the grid spans +- this many FOV radii ahead/behind and left/right
+    # --- beyond the paper (issue 12, session 8): an obstacle bearing that does not flip in a corner -------
+    obstacle_bearing_power: float = 0.0  # 0: phi_o to the nearest obstacle cell; p > 0: to the d^-p weighted mean
 
     @classmethod
     def from_any(cls, config: EnvConfig | Mapping[str, Any] | None = None, **overrides: Any) -> EnvConfig:
@@ -193,6 +195,8 @@ class EnvConfig:
             bad("density_patch", "must lie in [0, 15] (0: off)")
         if number("density_patch_span") <= 0:
             bad("density_patch_span", "must be positive (FOV radii)")
+        if not 0 <= number("obstacle_bearing_power") <= 16:
+            bad("obstacle_bearing_power", "must lie in [0, 16] (0: the nearest obstacle cell, the paper)")
 
     @property
     def pad(self) -> int:

@@ -34,13 +34,16 @@ def window_chunk(
     decay_coef: torch.Tensor,
     r2: float,
     update_density: bool,
-) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    bearing_power: float = 0.0,
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
     """FOV window step for a chunk of ``n`` worlds (in place on ``q`` and ``cells``).
 
     ``flat`` [n, K1*K1] flat window indices; ``dx``/``dy`` [n, K1] cell-minus-UAV offsets per axis;
     ``in_map`` [n, K1*K1]; ``decay_coef`` [n] = alpha / s_t (the density scale after decay).
     Returns the increments of S1 = sum Q and S2 = sum Q log Q, the newly covered cell count, and the
-    squared distance and window index of the nearest obstacle cell in the FOV (inf if none).
+    squared distance and window index of the nearest obstacle cell in the FOV (inf if none), and, when
+    ``bearing_power`` p > 0, the offset sum_c d_c^-p (dx_c, dy_c) over the obstacle cells c in the FOV [n, 2]
+    (zeros when p = 0): its direction is the d^-p weighted mean direction of the obstacles around the UAV.
     """
     n, k1 = flat.shape[0], dx.shape[1]
     d2 = ((dx * dx)[:, :, None] + (dy * dy)[:, None, :]).reshape(n, -1)
@@ -64,7 +67,12 @@ def window_chunk(
     cells.scatter_(0, every, (flags | (in_disc.to(torch.uint8) * COVERED)).reshape(-1))
     od2 = torch.where(((flags & OBSTACLE) != 0) & in_disc, d2, torch.full_like(d2, float("inf")))
     best_d2, best = od2.min(dim=1)
-    return s1, s2, fresh, best_d2, best
+    if bearing_power > 0:  # weights d^-p = (d^2)^(-p/2); cells outside the disc or free weigh 0 (inf^-p)
+        w = od2.clamp(min=1e-6).pow(-0.5 * bearing_power).reshape(n, k1, k1)
+        pull = torch.stack(((w.sum(dim=2) * dx).sum(dim=1), (w.sum(dim=1) * dy).sum(dim=1)), dim=1)
+    else:
+        pull = torch.zeros((n, 2), dtype=dx.dtype, device=dx.device)
+    return s1, s2, fresh, best_d2, best, pull
 
 
 class FovKernel:
@@ -87,15 +95,17 @@ class FovKernel:
         decay_coef: torch.Tensor,
         r2: float,
         update_density: bool,
+        bearing_power: float = 0.0,
     ) -> tuple[torch.Tensor, ...]:
         n = flat.shape[0]
         if self.compiled and update_density:  # the per-step update: one call, one shape, compiled
-            return self._fn(q, cells, flat, dx, dy, in_map, decay_coef, r2, update_density)
+            return self._fn(q, cells, flat, dx, dy, in_map, decay_coef, r2, update_density, bearing_power)
         parts = []
         for i in range(0, n, CHUNK):
             sl = slice(i, i + CHUNK)
             fn = window_chunk
-            parts.append(fn(q, cells, flat[sl], dx[sl], dy[sl], in_map[sl], decay_coef[sl], r2, update_density))
+            args = (q, cells, flat[sl], dx[sl], dy[sl], in_map[sl], decay_coef[sl], r2, update_density, bearing_power)
+            parts.append(fn(*args))
         if len(parts) == 1:
             return parts[0]
         return tuple(torch.cat(p) for p in zip(*parts, strict=True))

@@ -474,7 +474,7 @@ class UAVSearchTrackEnv(EnvBase):
             out["entropy"] = info.replace(flat, (d2 <= self._r2) & in_map)
         elif update_density:
             coef = info.decay()
-        s1, s2, fresh, best_d2, best = self._kernel(
+        s1, s2, fresh, best_d2, best, pull = self._kernel(
             info.q.view(-1),
             self._cells.view(-1),
             flat,
@@ -484,6 +484,7 @@ class UAVSearchTrackEnv(EnvBase):
             coef,
             self._r2,
             update_density and info.alpha < 1.0,
+            cfg.obstacle_bearing_power,
         )
         if update_density and info.alpha < 1.0:
             out["entropy"] = info.apply(s1, s2)
@@ -507,6 +508,8 @@ class UAVSearchTrackEnv(EnvBase):
         rho_g = (tgt_d2.sqrt() + cfg.sigma_g * noise[:, 0]).clamp(min=0.0)
         phi_g = wrap_angle(torch.atan2(rel[:, 1], rel[:, 0]) - theta + cfg.sigma_g * noise[:, 1])
         rho_o = (torch.where(ovis, best_d2, 0.0).sqrt() + cfg.sigma_o * noise[:, 2]).clamp(min=0.0)
+        if cfg.obstacle_bearing_power > 0:  # beyond the paper: the weighted mean direction of the obstacles in R
+            ox, oy = pull[:, 0], pull[:, 1]
         phi_o = wrap_angle(torch.atan2(oy, ox) - theta + cfg.sigma_o * noise[:, 3])
         sentinel = torch.tensor([r, 0.0], device=dev)
         out["target_obs"] = torch.where(tvis[:, None], torch.stack((rho_g, phi_g), 1), sentinel)
