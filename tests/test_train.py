@@ -232,6 +232,25 @@ def test_check_same_config_names_the_first_differing_key():
         check_same_config(saved, {**saved["config"], "predict": {"w": 20}}, "c.pt")
 
 
+def test_a_checkpoint_older_than_a_key_resumes_only_at_the_value_that_runs_as_before():
+    from uav_torchrl.algos import check_same_config
+
+    saved = {"config": {"algo": {"name": "kbddpg"}, "env": {"size": 125}, "state": {}, "predict": {"w": 20}}}
+    old_way = {
+        "algo": {"name": "kbddpg"},
+        "env": {"size": 125, "obstacle_bearing_power": 0.0, "map_bank": 0},
+        "state": {},
+        "predict": {"w": 20, "fallback_steps": 0},
+    }
+    check_same_config(saved, old_way, "c.pt")  # the keys the checkpoint lacks hold their old behaviour
+    for section, key, value in (("env", "obstacle_bearing_power", 2.0), ("predict", "fallback_steps", 20)):
+        now = {**old_way, section: {**old_way[section], key: value}}
+        with pytest.raises(ValueError, match=rf"{section}.{key}=None, this run has {value}"):
+            check_same_config(saved, now, "c.pt")
+    with pytest.raises(ValueError, match=r"env.sigma_o=None"):  # any other key the checkpoint lacks differs
+        check_same_config(saved, {**old_way, "env": {**old_way["env"], "sigma_o": 0.05}}, "c.pt")
+
+
 def test_actor_delay_updates_the_critic_only():
     env = make_env(EnvConfig(max_steps=20), None, num_envs=4, seed=0)
     actor, critic = make_actor(ALGO, env), make_critic(ALGO, env)

@@ -72,10 +72,22 @@ def load_buffer_state(buffer, state: Mapping[str, Any]) -> None:
     buffer._sampler.load_state_dict(dict(state["sampler"]))
 
 
+#: keys added after checkpoints were first written, with the value that runs as before they existed: a checkpoint
+#: without the key resumes into a run that has that value (any other value is a difference)
+ADDED_KEYS = {
+    "predict.fallback_steps": 0,
+    "env.map_bank": 0,
+    "env.obstacle_bearing_power": 0.0,
+}
+
+
 def _first_difference(prefix: str, saved: Any, now: Any) -> tuple[str, Any, Any] | None:
     if isinstance(saved, Mapping) and isinstance(now, Mapping):
         for k in sorted(set(saved) | set(now), key=str):
-            diff = _first_difference(f"{prefix}.{k}", saved.get(k), now.get(k))
+            name = f"{prefix}.{k}"
+            if k not in saved and name in ADDED_KEYS and now[k] == ADDED_KEYS[name]:
+                continue  # written before the key existed, and this run keeps the old behaviour
+            diff = _first_difference(name, saved.get(k), now.get(k))
             if diff is not None:
                 return diff
         return None
