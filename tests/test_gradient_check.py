@@ -49,18 +49,25 @@ def test_finite_differences_by_hand():
     assert none["grad_pairs"] == 0  # no perturbation: nothing to compare
 
 
-def test_diagnose_reports_the_gradient_check(tmp_path):
+def test_diagnose_reports_the_gradient_check(tmp_path, monkeypatch):
+    """Also: a checkpoint whose state has the density patch is diagnosed with its own observed env keys (none
+    given), and the file is read once."""
     from test_train import cfg_for
 
+    import uav_torchrl.algos as algos
     from uav_torchrl.experiments.diagnose import diagnose
     from uav_torchrl.train import train
 
     over = {"episodes": 1, "env.max_steps": 40, "warmup_frames": 10, "batch_size": 8, "frames_per_batch": 10}
     over |= {"eval_every": 0, "final_eval_episodes": 0, "progress": False, "use_predictor": False}
-    train(cfg_for(**over), tmp_path)
+    train(cfg_for(**over, **{"env.density_patch": 3}), tmp_path)
+    reads = []
+    load = algos.load_checkpoint
+    monkeypatch.setattr(algos, "load_checkpoint", lambda *a, **k: reads.append(a[0]) or load(*a, **k))
     result = diagnose(str(tmp_path / "checkpoint.pt"), {"max_steps": 40}, 2, 0, 10.0, 4, 5, (0.2,))
     g = result["action_gradient"]["delta=0.2"]
     assert g["grad_pairs"] >= 1 and g["grad_critic_abs"] >= 0
+    assert reads == [str(tmp_path / "checkpoint.pt")]
 
 
 def test_repeat_reliability_by_hand():

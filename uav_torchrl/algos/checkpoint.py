@@ -140,10 +140,15 @@ def agent_from_checkpoint(path: str, env_config: EnvConfig, hold_prior: int = 0)
     ``hold_prior`` = K > 0 (beyond the paper; KbDDPG only) flies the prior instead of the trained actor while the
     target is known and for K steps after it was last seen: ``algo.correction_gate=target state.flag_hold=K``
     applied to the trained weights at evaluation time (docs/learning.md, fourth round)."""
+    return agent_from_state(load_checkpoint(path, None, key="checkpoint"), path, env_config, hold_prior)
+
+
+def agent_from_state(state: Mapping[str, Any], path: str, env_config: EnvConfig, hold_prior: int = 0) -> TrainedAgent:
+    """:func:`agent_from_checkpoint` of a checkpoint already read by ``load_checkpoint`` (``path`` names it in
+    errors): callers that also need its critic or log read the file once."""
     from uav_torchrl.algos.factory import make_actor, make_env
 
-    state = load_checkpoint(path, None, key="checkpoint")
-    cfg = state["config"]
+    cfg = dict(state["config"])
     if "frame" not in (cfg["state"] or {}):  # written before state.frame existed: world-frame history
         cfg["state"] = {**(cfg["state"] or {}), "frame": "world"}
     trained_algo = dict(cfg["algo"])  # before any evaluation-time change below

@@ -33,7 +33,8 @@ def diagnose(
     """Held-out and training-log diagnostics of the agent in ``checkpoint`` (see the module docstring), and
     with ``grad_pairs`` > 0 the action-gradient check for each perturbation size in ``grad_deltas``
     (``grad_repeats`` futures per pair: > 1 also measures how much of the Monte-Carlo slope is signal)."""
-    from uav_torchrl.algos import agent_from_checkpoint, load_checkpoint, make_actor, make_critic, make_env
+    from uav_torchrl.algos import load_checkpoint, make_actor, make_critic, make_env
+    from uav_torchrl.algos.checkpoint import agent_from_state
     from uav_torchrl.algos.diagnostics import action_gradient_check, held_out_diagnostics
     from uav_torchrl.algos.factory import make_algo_loss, sync_critic
     from uav_torchrl.envs import EnvConfig
@@ -42,9 +43,9 @@ def diagnose(
     state = load_checkpoint(checkpoint, None, key="checkpoint")
     trained_env = state["config"].get("env") or {}  # an asymmetric critic needs the env's privileged_obs
     env_config = EnvConfig.from_any(env, privileged_blocks=int(trained_env.get("privileged_blocks", 0)))
-    agent = agent_from_checkpoint(checkpoint, env_config)
+    agent = agent_from_state(state, checkpoint, env_config)  # the file is read once
     cfg = state["config"]
-    shell = make_env(env_config, cfg["state"], num_envs=1, seed=0)
+    shell = make_env(agent.env_config(env_config), agent.state_config, num_envs=1, seed=0)  # its observed keys
     actor, critic = make_actor(cfg["algo"], shell), make_critic(cfg["algo"], shell)
     loss, _ = make_algo_loss(actor, critic, cfg["algo"])
     try:
