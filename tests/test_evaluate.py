@@ -11,6 +11,7 @@ from conftest import run_module
 from tensordict import TensorDict
 
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
+from uav_torchrl.envs.search_track_env import wrap_angle
 from uav_torchrl.episodes import run_batch
 from uav_torchrl.evaluate import evaluate_policy, write_results
 from uav_torchrl.policies import make_policy
@@ -270,3 +271,46 @@ def test_compare_start_needs_a_checkpoint():
 
     with pytest.raises(ValueError, match=r"^compare_start=True: needs checkpoint"):
         validate(_compose("evaluate", compare_start=True))
+
+
+class ObstacleScriptedEnv(ScriptedEnv):
+    """ScriptedEnv whose sensed obstacle (world bearing ``bearing[t][w]``, None = not in view) and fill mode follow
+    a script; the UAV's heading turns by 0.3 rad per step, so phi_o = bearing - heading changes even when the
+    obstacle's world bearing does not."""
+
+    def __init__(self, bearing, mode, terminated_at):
+        super().__init__([[0] * len(bearing[0])] * len(bearing), terminated_at)
+        self.bearing, self.mode = bearing, torch.tensor(mode, dtype=torch.long)
+
+    def _td(self):
+        td = super()._td()
+        t, n = self.t, self.num_envs
+        heading = torch.full((n,), 0.3 * t)
+        seen = torch.tensor([b is not None for b in self.bearing[t]])
+        world = torch.tensor([b if b is not None else 0.0 for b in self.bearing[t]])
+        td["uav_heading"] = heading[:, None]
+        td["obstacle_visible"] = seen[:, None]
+        td["obstacle_obs"] = torch.stack((torch.full((n,), 5.0), wrap_angle(world - heading)), dim=1)
+        td["mode"] = self.mode[t][:, None]
+        return td
+
+
+def test_collision_mode_and_corner_traps_by_hand():
+    """World 0 flips between east (0) and north (1.57) and collides at step 5 (in track mode): a corner trap.
+    World 1 collides at step 5 with a steady bearing: not one. World 2 flips and never collides: 0. World 3 flips
+    once (not enough) and collides at 5 in predict mode."""
+    e, n_ = 0.0, 1.57
+    bearing = [  # decision states t = 0 .. 5; the collision happens on the step from t = 4
+        [e, 1.0, e, e],
+        [n_, 1.0, n_, e],
+        [e, 1.1, e, e],
+        [n_, 1.0, n_, e],
+        [e, 1.0, e, n_],
+        [n_, 1.0, n_, n_],
+    ]
+    mode = [[0, 0, 0, 2], [1, 0, 0, 2], [1, 0, 0, 2], [1, 0, 0, 2], [1, 0, 0, 2], [1, 0, 0, 2]]
+    m = run_batch(ObstacleScriptedEnv(bearing, mode, [5, 5, None, 5]), lambda td: td)
+    assert m["collision"].tolist() == [1.0, 1.0, 0.0, 1.0]
+    assert m["collision_flip"].tolist() == [1.0, 0.0, 0.0, 0.0]
+    assert m["collision_mode"][0] == 1 and m["collision_mode"][1] == 0 and m["collision_mode"][3] == 2
+    assert m["collision_mode"][2].isnan()

@@ -9,6 +9,7 @@ import torch
 from tensordict import TensorDictBase
 from torchrl.envs import EnvBase
 
+from uav_torchrl.envs.search_track_env import wrap_angle
 from uav_torchrl.validation import integer_at_least
 from uav_torchrl.viz import save_episode_picture, video
 
@@ -24,7 +25,37 @@ EPISODE_METRICS = (
     "losses",
     "relocalised",
     "hold_rate",
+    "collision_mode",
+    "collision_flip",
 )
+
+#: a collision is a corner trap (``collision_flip``) when the sensed obstacle's world bearing jumped by more than
+#: FLIP_RAD between consecutive steps at least FLIP_MIN times in the FLIP_WINDOW steps before it
+FLIP_RAD, FLIP_WINDOW, FLIP_MIN = 0.8, 4, 2
+
+
+class _FlipCounter:
+    """Jumps of the sensed obstacle's world bearing (phi_o + heading) over the last FLIP_WINDOW steps, per world:
+    the nearest-cell bearing of the paper flips between the two walls of a corner (docs/learning.md, sixth round)."""
+
+    def __init__(self, n: int) -> None:
+        self.recent = torch.zeros((n, FLIP_WINDOW), dtype=torch.bool)
+        self.bearing: torch.Tensor | None = None
+        self.seen = torch.zeros(n, dtype=torch.bool)
+
+    def update(self, td: TensorDictBase) -> None:
+        obs, heading = td.get("obstacle_obs", None), td.get("uav_heading", None)
+        if obs is None or heading is None:  # an env without obstacle sensing: nothing flips
+            return
+        bearing = wrap_angle(obs[:, 1] + heading[:, 0]).cpu()
+        seen = td["obstacle_visible"][:, 0].cpu()
+        if self.bearing is not None:
+            jump = seen & self.seen & (wrap_angle(bearing - self.bearing).abs() > FLIP_RAD)
+            self.recent = torch.cat((self.recent[:, 1:], jump[:, None]), dim=1)
+        self.bearing, self.seen = bearing, seen
+
+    def trapped(self) -> torch.Tensor:
+        return self.recent.sum(dim=1) >= FLIP_MIN
 
 
 @torch.no_grad()
@@ -48,6 +79,9 @@ def run_batch(
     ``relocalise_window`` steps; a loss too close to the episode end to tell is not counted) and
     ``hold_rate`` (the share of the steps from the first sighting to the episode end with the target in view,
     NaN if never seen): tracking steps split into how soon the target is found and how well it is kept.
+    For an episode that ends in a collision: ``collision_mode``, the fill transform's mode at the colliding step
+    (0 search, 1 track, 2 predict; NaN without a collision or a predictor) and ``collision_flip`` (1 for a
+    corner trap: the sensed obstacle bearing flipped, :data:`FLIP_RAD`), else 0.
     Pictures of the first ``pictures`` worlds go to ``picture_dir/episode_<w>.png``, videos of the first
     ``videos`` worlds (one frame per step, from the env's state: :mod:`uav_torchrl.viz.video`) to
     ``video_dir/episode_<w>.<video_format>``.
@@ -62,6 +96,8 @@ def run_batch(
     vis = td["target_visible"][:, 0].cpu()
     out = {k: torch.zeros(n) for k in EPISODE_METRICS}
     out["first_detection"] = torch.where(vis, 0.0, float("nan"))
+    out["collision_mode"] = torch.full((n,), float("nan"))
+    flips = _FlipCounter(n)
     since_loss = torch.full((n,), -1, dtype=torch.long)  # steps since the last open loss, -1 if none
     for _ in range(t_max):
         nxt = env.step(policy(td))["next"]
@@ -82,6 +118,13 @@ def run_batch(
         since_loss = torch.where(since_loss >= 0, since_loss + 1, since_loss)
         since_loss = torch.where(lost, 0, since_loss)
         out["collision"] = torch.where(alive, nxt["terminated"][:, 0].cpu().float(), out["collision"])
+        flips.update(td)  # td: the state the colliding action was taken in
+        crashed = alive & nxt["terminated"][:, 0].cpu()
+        if crashed.any():
+            mode = td.get("mode", None)
+            if mode is not None:
+                out["collision_mode"] = torch.where(crashed, mode[:, 0].cpu().float(), out["collision_mode"])
+            out["collision_flip"] = torch.where(crashed, flips.trapped().float(), out["collision_flip"])
         out["coverage"] = torch.where(alive, nxt["coverage"][:, 0].cpu(), out["coverage"])
         done = nxt["done"][:, 0].cpu()
         if picture_dir is not None:

@@ -124,6 +124,7 @@ def evaluate_policy(
         "tracking_steps": mean_ci(data["tracking_steps"]),
         "hold_rate": mean_ci(data["hold_rate"]),
         "collision_rate": proportion_ci(float(data["collision"].sum()), episodes),
+        "corner_trap_rate": proportion_ci(float(data["collision_flip"].sum()), episodes),  # collisions after flips
         "relocalisation_rate": proportion_ci(float(data["relocalised"].sum()), float(data["losses"].sum())),
         "episode_reward": mean_ci(data["reward"]),
         "episode_length": mean_ci(data["length"]),
