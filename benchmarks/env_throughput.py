@@ -10,6 +10,7 @@ action collides often, so resets are frequent). Prints the per-step cost ratio s
 full-map density update and entropy sum every step) on default maps in the same run and prints the batched
 env's throughput at 1024 worlds as a multiple of it (issue 13 targets: >= 20x step only, >= 15x with resets),
 with resets also for ``env.map_bank`` (``--map-bank``, default 256: maps drawn once, reused on resets).
+``--bearing-power P`` times ``env.obstacle_bearing_power=P`` beside the nearest-cell bearing (1024 worlds).
 ``--reference-only`` skips the size/num_envs table.
 """
 
@@ -19,6 +20,7 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import torch
 
@@ -46,10 +48,9 @@ def reference_steps_per_second(steps: int, size: int = 125, seed: int = 0) -> fl
     return done / elapsed
 
 
-def steps_per_second(
-    num_envs: int, size: int, steps: int, reset: bool = True, compile_fov: bool = False, map_bank: int = 0
-) -> float:
-    env = UAVSearchTrackEnv(num_envs=num_envs, size=size, seed=0, compile_fov=compile_fov, map_bank=map_bank)
+def steps_per_second(num_envs: int, size: int, steps: int, reset: bool = True, **env_keys: Any) -> float:
+    """env-steps/s of the batched env (``env_keys``: further EnvConfig keys, e.g. compile_fov, map_bank)."""
+    env = UAVSearchTrackEnv(num_envs=num_envs, size=size, seed=0, **env_keys)
     td = env.reset()
     td["action"] = torch.full((num_envs, 1), 0.1)
     action = td["action"].clone()
@@ -74,6 +75,12 @@ def main() -> None:
     parser.add_argument("--reference", action="store_true", help="also time the literal numpy single-world env")
     parser.add_argument("--reference-only", action="store_true", help="only the reference comparison")
     parser.add_argument("--map-bank", type=int, default=256, help="env.map_bank of the reference comparison's bank row")
+    parser.add_argument(
+        "--bearing-power",
+        type=float,
+        default=0.0,
+        help="also time env.obstacle_bearing_power=P (1024 worlds, step only)",
+    )
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -100,6 +107,11 @@ def main() -> None:
         print(f"  batched, 1024 worlds, step only:  {step_only / ref:6.1f}x the reference (target >= 20)")
         print(f"  batched, 1024 worlds, with reset: {with_reset / ref:6.1f}x the reference (target >= 15)")
         print(f"  same, env.map_bank={args.map_bank}:     {banked / ref:6.1f}x the reference")
+    if args.bearing_power > 0:  # the weighted obstacle bearing (beyond the paper) against the nearest cell
+        plain = steps_per_second(1024, 125, args.steps, reset=False)
+        weighted = steps_per_second(1024, 125, args.steps, reset=False, obstacle_bearing_power=args.bearing_power)
+        print(f"\nenv.obstacle_bearing_power={args.bearing_power:g}, num_envs=1024 size=125, step only:")
+        print(f"  nearest cell {plain:,.0f}  weighted {weighted:,.0f} env-steps/s  ratio {weighted / plain:.2f}")
     if args.compile:
         print("\ncompile_fov=true (torch.compile of the FOV kernel), num_envs=1024:")
         for size in (125, 300):

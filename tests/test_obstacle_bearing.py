@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 import torch
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import empty_env
@@ -19,19 +20,22 @@ M, R = 125, 12.0
 
 def weighted_bearing(obstacle: torch.Tensor, pos: tuple[float, float], heading: float, p: float) -> float:
     """Independent reference: sum over every cell c within R that is an obstacle or off the map of
-    |c - pos|^-p (c - pos), its angle minus the heading."""
+    |c - pos|^-p (c - pos), its angle minus the heading. "Within R" in float32, as the env's FOV disc (a cell at
+    distance R + 1e-6 is inside in float32)."""
     sx = sy = 0.0
     for x in range(math.floor(pos[0] - R) - 1, math.ceil(pos[0] + R) + 2):
         for y in range(math.floor(pos[1] - R) - 1, math.ceil(pos[1] + R) + 2):
             dx, dy = x - pos[0], y - pos[1]
             d2 = dx * dx + dy * dy
+            fx, fy = np.float32(x) - np.float32(pos[0]), np.float32(y) - np.float32(pos[1])
             off_map = not (0 <= x < M and 0 <= y < M)
-            if d2 <= R * R and (off_map or bool(obstacle[x, y])):
+            if fx * fx + fy * fy <= np.float32(R * R) and (off_map or bool(obstacle[x, y])):
                 w = max(d2, 1e-6) ** (-p / 2)
                 sx, sy = sx + w * dx, sy + w * dy
     return math.remainder(math.atan2(sy, sx) - heading, 2 * math.pi)
 
 
+@example(x=1.0, y=1.998046875, heading=0.0, p=1.0, blob=0)  # a cell at R + 4e-6: inside the float32 disc
 @settings(max_examples=25, deadline=None)
 @given(
     x=st.floats(1.0, 11.0),

@@ -68,7 +68,8 @@ def window_chunk(
     od2 = torch.where(((flags & OBSTACLE) != 0) & in_disc, d2, torch.full_like(d2, float("inf")))
     best_d2, best = od2.min(dim=1)
     if bearing_power > 0:  # weights d^-p = (d^2)^(-p/2); cells outside the disc or free weigh 0 (inf^-p)
-        w = od2.clamp(min=1e-6).pow(-0.5 * bearing_power).reshape(n, k1, k1)
+        d2c = od2.clamp(min=1e-6)
+        w = (d2c.reciprocal() if bearing_power == 2 else d2c.pow(-0.5 * bearing_power)).reshape(n, k1, k1)
         pull = torch.stack(((w.sum(dim=2) * dx).sum(dim=1), (w.sum(dim=1) * dy).sum(dim=1)), dim=1)
     else:
         pull = torch.zeros((n, 2), dtype=dx.dtype, device=dx.device)
