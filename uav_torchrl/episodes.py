@@ -117,9 +117,9 @@ def run_batch(
         since_loss = torch.where(found | (open_loss & (since_loss + 1 >= relocalise_window)), -1, since_loss)
         since_loss = torch.where(since_loss >= 0, since_loss + 1, since_loss)
         since_loss = torch.where(lost, 0, since_loss)
-        out["collision"] = torch.where(alive, nxt["terminated"][:, 0].cpu().float(), out["collision"])
-        flips.update(td)  # td: the state the colliding action was taken in
         crashed = alive & nxt["terminated"][:, 0].cpu()
+        out["collision"] = torch.where(alive, crashed.float(), out["collision"])
+        flips.update(td)  # td: the state the colliding action was taken in
         if crashed.any():
             mode = td.get("mode", None)
             if mode is not None:

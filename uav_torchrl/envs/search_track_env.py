@@ -490,11 +490,15 @@ class UAVSearchTrackEnv(EnvBase):
             out["entropy"] = info.apply(s1, s2)
         self._covered_count[world.squeeze(1)] += fresh.float()
 
-        # nearest obstacle cell within R (off-map cells are obstacles)
+        # nearest obstacle cell within R (off-map cells are obstacles); beyond the paper, p > 0: its bearing is
+        # that of the d^-p weighted mean offset of all obstacle cells within R (the kernel's ``pull``)
         ovis = torch.isfinite(best_d2)
-        k1 = self._win.numel()
-        ox = dx.gather(1, (best // k1)[:, None]).squeeze(1)
-        oy = dy.gather(1, (best % k1)[:, None]).squeeze(1)
+        if cfg.obstacle_bearing_power > 0:
+            ox, oy = pull[:, 0], pull[:, 1]
+        else:
+            k1 = self._win.numel()
+            ox = dx.gather(1, (best // k1)[:, None]).squeeze(1)
+            oy = dy.gather(1, (best % k1)[:, None]).squeeze(1)
 
         # target: inside the FOV disc and not in an occlusion zone
         rel = tgt - pos
@@ -508,8 +512,6 @@ class UAVSearchTrackEnv(EnvBase):
         rho_g = (tgt_d2.sqrt() + cfg.sigma_g * noise[:, 0]).clamp(min=0.0)
         phi_g = wrap_angle(torch.atan2(rel[:, 1], rel[:, 0]) - theta + cfg.sigma_g * noise[:, 1])
         rho_o = (torch.where(ovis, best_d2, 0.0).sqrt() + cfg.sigma_o * noise[:, 2]).clamp(min=0.0)
-        if cfg.obstacle_bearing_power > 0:  # beyond the paper: the weighted mean direction of the obstacles in R
-            ox, oy = pull[:, 0], pull[:, 1]
         phi_o = wrap_angle(torch.atan2(oy, ox) - theta + cfg.sigma_o * noise[:, 3])
         sentinel = torch.tensor([r, 0.0], device=dev)
         out["target_obs"] = torch.where(tvis[:, None], torch.stack((rho_g, phi_g), 1), sentinel)
