@@ -337,6 +337,38 @@ def test_step_output_is_not_mutated_later():
     assert (first.exclude("action") == snap.exclude("action")).all()
 
 
+@settings(max_examples=40, deadline=None)
+@given(
+    worlds=st.integers(1, 6),
+    k1=st.integers(1, 9),
+    seed=st.integers(0, 2**31 - 1),
+    dtype=st.sampled_from([torch.float64, torch.uint8]),
+)
+def test_window_row_write_back_equals_a_per_cell_scatter(worlds, k1, seed, dtype):
+    """The FOV kernel writes each window back row by row through an overlapping unfold view
+    (envs/fov.py ``_write_rows``): the same grid, cell for cell, as scattering every window cell, and
+    cells outside the windows are untouched."""
+    from uav_torchrl.envs.fov import _rows, _write_rows
+
+    g = torch.Generator().manual_seed(seed)
+    side = k1 + 4  # each world: a side x side block of the flat grid, one window in it
+    grid = torch.randint(0, 200, (worlds * side * side,), generator=g).to(dtype)
+    r0 = torch.randint(0, side - k1 + 1, (worlds,), generator=g)
+    c0 = torch.randint(0, side - k1 + 1, (worlds,), generator=g)
+    origin = torch.arange(worlds) * side * side + r0 * side + c0
+    flat = (origin[:, None, None] + torch.arange(k1)[None, :, None] * side + torch.arange(k1)[None, None, :]).reshape(
+        worlds, -1
+    )
+    starts = flat[:, ::k1].reshape(-1)
+    values = torch.randint(0, 200, (worlds * k1, k1), generator=g).to(dtype)
+    expected = grid.clone()
+    for i, cell in enumerate(flat.reshape(-1).tolist()):  # the plain per-cell write
+        expected[cell] = values.reshape(-1)[i]
+    assert torch.equal(_rows(grid, starts, k1), grid[flat.reshape(-1)].reshape(-1, k1))  # what the kernel reads
+    _write_rows(grid, starts, flat, values)
+    assert torch.equal(grid, expected)
+
+
 @pytest.mark.slow
 def test_compiled_fov_kernel_matches_eager():
     def roll(compile_fov):

@@ -24,6 +24,18 @@ def _rows(grid: torch.Tensor, starts: torch.Tensor, k1: int) -> torch.Tensor:
     return grid.unfold(0, k1, 1).index_select(0, starts)
 
 
+def _write_rows(grid: torch.Tensor, starts: torch.Tensor, flat: torch.Tensor, values: torch.Tensor) -> None:
+    """Write ``values`` [len(starts), k1] back to the rows :func:`_rows` read (in place on the flat ``grid``).
+    The rows never share a cell (distinct windows and rows), so copying into the overlapping unfold view
+    writes each cell once: ~10-15% of a step faster than a per-cell ``scatter_`` to the flat indices
+    ``flat`` at 1024 worlds on two threads, the same values bit for bit. torch.compile refuses mutation
+    through an overlapping view, so the compiled kernel scatters."""
+    if torch.compiler.is_compiling():
+        grid.scatter_(0, flat.reshape(-1), values.reshape(-1))  # indices are distinct: a plain scatter
+    else:
+        grid.unfold(0, values.shape[1], 1).index_copy_(0, starts, values)
+
+
 def window_chunk(
     q: torch.Tensor,
     cells: torch.Tensor,
@@ -48,7 +60,6 @@ def window_chunk(
     n, k1 = flat.shape[0], dx.shape[1]
     d2 = ((dx * dx)[:, :, None] + (dy * dy)[:, None, :]).reshape(n, -1)
     in_disc = d2 <= r2
-    every = flat.reshape(-1)
     starts = flat[:, ::k1].reshape(-1)  # each window row is k1 contiguous cells: gather rows, not cells
     if update_density:
         in_fov = in_disc & in_map  # J_r
@@ -56,7 +67,7 @@ def window_chunk(
         old = _rows(q, starts, k1).reshape(n, -1)
         add = in_fov * (decay_coef / area_r)[:, None]
         new = old + add
-        q.scatter_(0, every, new.reshape(-1))  # indices are distinct: a plain scatter
+        _write_rows(q, starts, flat, new.reshape(-1, k1))
         s1 = add.sum(dim=1)
         # every window value is > 0 (Q starts at 1/A and only grows; padding holds 1): x log x is safe
         s2 = (new * new.log() - old * old.log()).sum(dim=1)
@@ -64,7 +75,7 @@ def window_chunk(
         s1 = s2 = torch.zeros(n, dtype=q.dtype, device=q.device)
     flags = _rows(cells, starts, k1).reshape(n, -1)
     fresh = (in_disc & ((flags & COVERED) == 0)).sum(dim=1)
-    cells.scatter_(0, every, (flags | (in_disc.to(torch.uint8) * COVERED)).reshape(-1))
+    _write_rows(cells, starts, flat, (flags | (in_disc.to(torch.uint8) * COVERED)).reshape(-1, k1))
     od2 = torch.where(((flags & OBSTACLE) != 0) & in_disc, d2, torch.full_like(d2, float("inf")))
     best_d2, best = od2.min(dim=1)
     if bearing_power > 0:  # weights d^-p = (d^2)^(-p/2); cells outside the disc or free weigh 0 (inf^-p)
