@@ -353,3 +353,48 @@ def test_correction_gate_is_kbddpg_only_and_named():
         make_actor({**ALGO, "name": "kan_ddpg", "correction_gate": "target"}, env)
     with pytest.raises(ValueError, match="algo.correction_gate='always'"):
         make_actor({**ALGO, "correction_gate": "always"}, env)
+
+
+@pytest.mark.parametrize("kind", ["ddpg", "td3"])
+def test_fused_soft_update_equals_torchrls_soft_update(kind):
+    """FusedSoftUpdate (one _foreach_lerp_ over every target/source pair) moves every target parameter exactly
+    as TorchRL's SoftUpdate does (Table 1's tau), also after a source parameter's storage was replaced."""
+    import copy
+
+    from torchrl.objectives import SoftUpdate
+
+    from uav_torchrl.algos.factory import FusedSoftUpdate
+
+    env = make_env(EnvConfig(max_steps=20), None, num_envs=2, seed=0)
+    torch.manual_seed(0)
+    actor, critic = make_actor(ALGO, env), make_critic(ALGO, env)
+    ours, fused = make_loss(actor, critic, 0.99, 0.05, kind)
+    theirs = copy.deepcopy(ours)
+    assert isinstance(fused, FusedSoftUpdate)
+    reference = SoftUpdate(theirs, tau=0.05)
+
+    def targets(loss):
+        return {k: v.clone() for k, v in TensorDict.from_module(loss).flatten_keys().items() if "target_" in k}
+
+    def perturb(loss, seed):
+        g = torch.Generator().manual_seed(seed)
+        with torch.no_grad():
+            for name in ("actor_network_params", "value_network_params", "qvalue_network_params"):
+                params = getattr(loss, name, None)
+                if params is not None:
+                    for p in params.flatten_keys().values():
+                        if p.requires_grad:
+                            p.add_(torch.randn(p.shape, generator=g))
+
+    before = targets(ours)
+    for step in range(3):
+        perturb(ours, step), perturb(theirs, step)
+        fused.step(), reference.step()
+        if step == 0:  # a source whose storage is replaced (as .to() would): the fused update follows it
+            p = next(v for v in ours.actor_network_params.flatten_keys().values() if v.requires_grad)
+            q = next(v for v in theirs.actor_network_params.flatten_keys().values() if v.requires_grad)
+            p.data, q.data = p.data.clone(), q.data.clone()
+    after_ours, after_theirs = targets(ours), targets(theirs)
+    assert after_ours.keys() == after_theirs.keys()
+    assert all(torch.equal(after_ours[k], after_theirs[k]) for k in after_ours)
+    assert any(not torch.equal(after_ours[k], before[k]) for k in after_ours)  # the targets did move

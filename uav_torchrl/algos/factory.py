@@ -303,7 +303,31 @@ def make_loss(
     else:
         loss = DDPGLoss(actor, critic, delay_actor=True, delay_value=True, loss_function="l2")
     loss.make_value_estimator(gamma=gamma)
-    return loss, SoftUpdate(loss, tau=tau)
+    return loss, FusedSoftUpdate(loss, tau=tau)
+
+
+class FusedSoftUpdate(SoftUpdate):
+    """TorchRL's SoftUpdate (theta' <- (1 - tau) theta' + tau theta, Table 1's tau) as one ``_foreach_lerp_``
+    over every (target, source) pair: the same arithmetic as TorchRL's per-network TensorDict lerp, without
+    its per-call TensorDict lookups (~1 ms of a ~14 ms update here). The pairs are collected once; optimiser
+    steps and ``load_state_dict`` write the parameters in place, and a replaced storage (e.g. ``.to()``)
+    is noticed and the pairs collected again."""
+
+    def _collect(self) -> None:
+        keys = list(self._sources.keys(True, True))
+        src = [self._sources.get(k) for k in keys]
+        tgt = [self._targets.get(("target_" + k[0], *k[1:]) if isinstance(k, tuple) else "target_" + k) for k in keys]
+        self._pairs = ([t.data for t in tgt], [s.data for s in src])
+        self._ptrs = [t.data_ptr() for t in tgt] + [s.data_ptr() for s in src]
+        self._tensors = tgt + src
+
+    def step(self) -> None:
+        if not self.initialized:
+            raise RuntimeError("FusedSoftUpdate must be initialised (init_()) before step()")
+        if getattr(self, "_pairs", None) is None or [t.data_ptr() for t in self._tensors] != self._ptrs:
+            self._collect()
+        with torch.no_grad():
+            torch._foreach_lerp_(self._pairs[0], self._pairs[1], 1 - self.eps)
 
 
 class LossParts(NamedTuple):
