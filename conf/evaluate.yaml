@@ -3,7 +3,7 @@
 defaults:
   - env: default
   - _self_
-policy: prior           # prior | cpp | random_walk | straight
+policy: prior           # prior | cpp | random_walk | straight | oracle (the prior on the true target bearing: a tracking ceiling, reads ground truth)
 checkpoint: null        # a training checkpoint.pt: evaluate its trained actor instead of `policy`
 episodes: 100           # episodes (one world each) in the suite
 batch_size: 128         # worlds stepped together; the suite does not depend on it

@@ -5,7 +5,7 @@ defaults:
   - _self_
 num_envs: 16            # worlds stepped together; one episode each
 seed: 0
-policy: prior           # prior (omega = phi_g - k_p phi_o, Sec 4.1) | cpp | random_walk | straight
+policy: prior           # prior (omega = phi_g - k_p phi_o, Sec 4.1) | cpp | random_walk | straight | oracle (true target bearing: a ceiling)
 k_p: 10.0               # Table 1 avoidance coefficient of the prior policy
 picture: true           # save outputs/.../episode_0.png of world 0
 hydra:

@@ -69,3 +69,37 @@ def test_random_walk_is_seeded():
 
     assert torch.equal(run(3), run(3))
     assert not torch.equal(run(3), run(4))
+
+
+def test_oracle_prior_steers_by_the_true_target_bearing():
+    """policy=oracle: omega = clip(wrap(atan2(target - uav) - heading) - k_p phi_o), by hand."""
+    from tensordict import TensorDict
+
+    from uav_torchrl.baselines import OraclePrior
+
+    td = TensorDict(
+        {
+            "uav_position": torch.tensor([[10.0, 10.0], [10.0, 10.0], [10.0, 10.0], [0.0, 0.0]]),
+            "uav_heading": torch.tensor([[0.0], [0.0], [0.0], [3.0]]),
+            "target_position": torch.tensor([[20.0, 10.5], [20.0, 10.5], [10.0, 20.0], [-1.0, -0.1425465]]),
+            "obstacle_obs": torch.tensor([[12.0, 0.0], [5.0, 0.01], [12.0, 0.0], [12.0, 0.0]]),
+        },
+        batch_size=[4],
+    )
+    omega = OraclePrior()(td)["action"][:, 0]
+    b = math.atan2(0.5, 10.0)
+    wrapped = math.atan2(-0.1425465, -1.0) - 3.0 + 2 * math.pi  # the true bearing across the -pi/pi seam
+    expected = torch.tensor([b, b - 0.1, 1.0, wrapped])  # the third: pi/2, clipped to omega_max
+    assert torch.allclose(omega, expected, atol=1e-6)
+
+
+def test_oracle_finds_every_target_quickly_without_occlusions():
+    """The oracle flies at the target from step 0: with no occlusions (and no obstacles) every target is in view
+    within the time to cross the map, far sooner than any search (a sign error would fly it away)."""
+    from uav_torchrl.policies import make_policy
+
+    env = empty_env(num_envs=8, seed=5, num_occlusions=0)
+    m = run_batch(env, make_policy("oracle", env.config), 20)
+    crossing = math.hypot(env.config.size, env.config.size) / env.config.uav_speed
+    assert bool(m["search_success"].all())
+    assert float(m["first_detection"].max()) < crossing

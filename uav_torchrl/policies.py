@@ -4,20 +4,23 @@ from __future__ import annotations
 
 from tensordict.nn import TensorDictModuleBase
 
-from uav_torchrl.baselines import CoveragePathPlanner, PriorPolicy, RandomWalk
+from uav_torchrl.baselines import CoveragePathPlanner, OraclePrior, PriorPolicy, RandomWalk
 from uav_torchrl.envs import EnvConfig
 
-POLICIES = ("prior", "cpp", "random_walk", "straight")
+POLICIES = ("prior", "cpp", "random_walk", "straight", "oracle")
 
 
 def make_policy(
     name: str, env_config: EnvConfig, k_p: float = 10.0, seed: int = 0, world_seeds: list[int] | None = None
 ) -> TensorDictModuleBase:
     """``prior`` (omega = phi_g - k_p phi_o), ``cpp`` (coverage path planner), ``random_walk``,
-    ``straight`` (omega = 0)."""
+    ``straight`` (omega = 0), ``oracle`` (the prior on the true target bearing: a tracking ceiling that reads
+    ground truth, not a deployable policy)."""
     dim = 2 if env_config.action_accel else 1
     if name == "prior":
         return PriorPolicy(k_p=k_p, omega_max=env_config.omega_max, action_dim=dim)
+    if name == "oracle":
+        return OraclePrior(k_p=k_p, omega_max=env_config.omega_max, action_dim=dim)
     if name == "straight":
         return PriorPolicy(k_p=0.0, omega_max=0.0, action_dim=dim)  # omega clipped to 0
     if name == "cpp":

@@ -1,11 +1,12 @@
 """Hand-written policies: the paper's prior policy and the search baselines of Sec 4.3."""
 
-from .prior import OBSERVATION_SYMBOLS, PriorPolicy, prior_expression
+from .prior import OBSERVATION_SYMBOLS, OraclePrior, PriorPolicy, prior_expression
 from .search import CoveragePathPlanner, RandomWalk, coverage_waypoints
 
 __all__ = [
     "OBSERVATION_SYMBOLS",
     "CoveragePathPlanner",
+    "OraclePrior",
     "PriorPolicy",
     "RandomWalk",
     "coverage_waypoints",

@@ -43,3 +43,28 @@ class PriorPolicy(TensorDictModule):
         super().__init__(
             _PriorHeadingRate(k_p, omega_max, action_dim), in_keys=["target_obs", "obstacle_obs"], out_keys=["action"]
         )
+
+
+class _OracleHeadingRate(_PriorHeadingRate):
+    def forward(  # type: ignore[override]
+        self, uav_position: torch.Tensor, uav_heading: torch.Tensor, target_position: torch.Tensor, obstacle_obs: torch.Tensor
+    ) -> torch.Tensor:
+        from uav_torchrl.envs import wrap_angle
+
+        d = target_position - uav_position
+        phi_true = wrap_angle(torch.atan2(d[..., 1:2], d[..., 0:1]) - uav_heading)
+        return super().forward(torch.cat((d.norm(dim=-1, keepdim=True), phi_true), dim=-1), obstacle_obs)
+
+
+class OraclePrior(TensorDictModule):
+    """The prior's control law on the TRUE target bearing at every step (ground truth the UAV cannot sense:
+    no search, no loss, no prediction): omega = clip(wrap(atan2(target - uav) - heading) - k_p phi_o).
+    A ceiling for the tracking metric under the paper's control law, FOV, occlusions and obstacles, not a
+    deployable policy (``policy=oracle``; issue 12's >= 300-step question, docs/learning.md)."""
+
+    def __init__(self, k_p: float = 10.0, omega_max: float = 1.0, action_dim: int = 1) -> None:
+        super().__init__(
+            _OracleHeadingRate(k_p, omega_max, action_dim),
+            in_keys=["uav_position", "uav_heading", "target_position", "obstacle_obs"],
+            out_keys=["action"],
+        )
