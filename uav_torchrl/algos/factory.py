@@ -309,7 +309,7 @@ def make_loss(
 class FusedSoftUpdate(SoftUpdate):
     """TorchRL's SoftUpdate (theta' <- (1 - tau) theta' + tau theta, Table 1's tau) as one ``_foreach_lerp_``
     over every (target, source) pair: the same arithmetic as TorchRL's per-network TensorDict lerp, without
-    its per-call TensorDict lookups (~1 ms of a ~14 ms update here). The pairs are collected once; optimiser
+    its per-call TensorDict lookups (0.26 -> 0.06 ms per step here). The pairs are collected once; optimiser
     steps and ``load_state_dict`` write the parameters in place, and a replaced storage (e.g. ``.to()``)
     is noticed and the pairs collected again."""
 

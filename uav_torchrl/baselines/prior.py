@@ -7,6 +7,8 @@ import torch
 from tensordict.nn import TensorDictModule
 from torch import nn
 
+from uav_torchrl.envs import wrap_angle
+
 #: Names of the observation entries a symbolic prior may use (the env's ``observation`` columns).
 OBSERVATION_SYMBOLS = ("rho_g", "phi_g", "rho_o", "phi_o", "target_visible", "obstacle_visible")
 
@@ -47,10 +49,12 @@ class PriorPolicy(TensorDictModule):
 
 class _OracleHeadingRate(_PriorHeadingRate):
     def forward(  # type: ignore[override]
-        self, uav_position: torch.Tensor, uav_heading: torch.Tensor, target_position: torch.Tensor, obstacle_obs: torch.Tensor
+        self,
+        uav_position: torch.Tensor,
+        uav_heading: torch.Tensor,
+        target_position: torch.Tensor,
+        obstacle_obs: torch.Tensor,
     ) -> torch.Tensor:
-        from uav_torchrl.envs import wrap_angle
-
         d = target_position - uav_position
         phi_true = wrap_angle(torch.atan2(d[..., 1:2], d[..., 0:1]) - uav_heading)
         return super().forward(torch.cat((d.norm(dim=-1, keepdim=True), phi_true), dim=-1), obstacle_obs)

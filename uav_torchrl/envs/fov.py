@@ -27,8 +27,8 @@ def _rows(grid: torch.Tensor, starts: torch.Tensor, k1: int) -> torch.Tensor:
 def _write_rows(grid: torch.Tensor, starts: torch.Tensor, flat: torch.Tensor, values: torch.Tensor) -> None:
     """Write ``values`` [len(starts), k1] back to the rows :func:`_rows` read (in place on the flat ``grid``).
     The rows never share a cell (distinct windows and rows), so copying into the overlapping unfold view
-    writes each cell once: ~10-15% of a step faster than a per-cell ``scatter_`` to the flat indices
-    ``flat`` at 1024 worlds on two threads, the same values bit for bit. torch.compile refuses mutation
+    writes each cell once: ~11% of a step faster than a per-cell ``scatter_`` to the flat indices
+    ``flat`` at 1024 worlds on two threads (~3% on one), the same values bit for bit. torch.compile refuses mutation
     through an overlapping view, so the compiled kernel scatters."""
     if torch.compiler.is_compiling():
         grid.scatter_(0, flat.reshape(-1), values.reshape(-1))  # indices are distinct: a plain scatter
