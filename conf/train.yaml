@@ -25,6 +25,7 @@ final_eval_episodes: 32 # at the end: the starting and the trained actor on this
 logger: csv             # csv | tensorboard | wandb | none: TorchRL logger under <run>/logs (episodes.csv is always written)
 wandb_online: false     # wandb runs offline (no network needed) unless true
 progress: true          # tqdm progress bar over episodes
+flush_denormal: true    # flush float32 denormals to zero while training (decaying Adam moments made fused Adam ~5x slower; same results)
 hydra:
   run:
     dir: outputs/train/${algo.name}/${now:%Y-%m-%d_%H-%M-%S}

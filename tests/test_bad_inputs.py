@@ -136,6 +136,7 @@ RUN_BAD = {
         "logger": "mlflow",
         "wandb_online": "no",
         "progress": "yes",
+        "flush_denormal": "on",
     },
     "evaluate": {
         "policy": "dance",

@@ -413,3 +413,23 @@ def test_stale_temp_files_are_removed_and_results_are_strict_json(tmp_path):
     write_json(tmp_path / "m.json", {"a": float("nan"), "b": [np.float32("nan"), torch.tensor(2.0)], "c": 1})
     text = (tmp_path / "m.json").read_text()
     assert "NaN" not in text and json.loads(text) == {"a": None, "b": [None, 2.0], "c": 1}
+
+
+@pytest.mark.parametrize("enabled", [True, False])
+def test_flush_denormal_holds_while_training_and_is_restored(tmp_path, monkeypatch, enabled):
+    """flush_denormal=true: float32 denormals read 0 inside train() (FTZ/DAZ; decaying Adam moments were ~5x
+    slower as denormals); the thread's previous setting is back afterwards, whatever it was."""
+    import uav_torchrl.train as train_mod
+
+    seen = []
+    monkeypatch.setattr(train_mod, "_train", lambda cfg, out: seen.append(train_mod.flush_denormals_on()) or [])
+    tiny = torch.tensor(1e-40, dtype=torch.float32)
+    assert float(tiny) != 0.0 and not train_mod.flush_denormals_on()  # a denormal survives outside
+    train_mod.train(OmegaConf.create({"flush_denormal": enabled}), tmp_path)
+    assert seen == [enabled]
+    assert not train_mod.flush_denormals_on() and float(tiny * 1.0) != 0.0
+    with train_mod.flush_denormals(True):  # nested: the outer setting comes back
+        with train_mod.flush_denormals(False):
+            assert not train_mod.flush_denormals_on()
+        assert train_mod.flush_denormals_on() and float(tiny * 1.0) == 0.0
+    assert not train_mod.flush_denormals_on()

@@ -8,11 +8,13 @@ the soft target update), and log one CSV row per finished episode. Writes ``epis
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import csv
 import json
 import math
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -126,7 +128,27 @@ TRAIN_KEYS: dict[str, Check] = {
     "logger": choice(*LOGGERS),
     "wandb_online": boolean,
     "progress": boolean,
+    "flush_denormal": boolean,
 }
+
+
+def flush_denormals_on() -> bool:
+    """Whether this thread flushes float32 denormals to zero now (FTZ/DAZ: 1e-40 does not survive a cast)."""
+    return float(torch.tensor(1e-40, dtype=torch.float32)) == 0.0
+
+
+@contextlib.contextmanager
+def flush_denormals(enabled: bool) -> Iterator[None]:
+    """``torch.set_flush_denormal(enabled)`` for the block, the previous setting restored after. Training with
+    it: Adam moments of parameters whose gradients stay 0 (masked KAN edges, dead ReLU units) decay through
+    the denormal range, where CPU arithmetic is ~100x slower (fused Adam 0.2 -> 1.1 ms per step in a profiled
+    run); flushing them to 0 leaves the per-episode log unchanged (docs/performance.md)."""
+    before = flush_denormals_on()
+    torch.set_flush_denormal(bool(enabled))
+    try:
+        yield
+    finally:
+        torch.set_flush_denormal(before)
 
 
 def validate(cfg: DictConfig) -> None:
@@ -568,7 +590,13 @@ def finish(run: Run, wall: float, policy_seconds: float) -> None:
 
 
 def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
-    """Run the configured training (Algorithm 1): collect, store, update, log; returns the per-episode rows."""
+    """Run the configured training (Algorithm 1): collect, store, update, log; returns the per-episode rows.
+    With ``flush_denormal`` (default) float32 denormals are flushed to zero while it runs (:func:`flush_denormals`)."""
+    with flush_denormals(bool(cfg.get("flush_denormal", True))):
+        return _train(cfg, out)
+
+
+def _train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     run = build_run(cfg, out)
     state = restore(run, str(cfg.resume)) if cfg.get("resume") else None
     anchored = float(cfg.algo.get("prior_weight", 0.0)) > 0
