@@ -398,3 +398,24 @@ def test_fused_soft_update_equals_torchrls_soft_update(kind):
     assert after_ours.keys() == after_theirs.keys()
     assert all(torch.equal(after_ours[k], after_theirs[k]) for k in after_ours)
     assert any(not torch.equal(after_ours[k], before[k]) for k in after_ours)  # the targets did move
+
+
+def test_dead_unit_share_counts_relu_units_off_on_every_state():
+    """critic_dead_units: with zero weights, layer 1 biases +1 and 8 of layer 2's 32 biases -1, exactly 8 of the
+    64 hidden units are 0 on every state; a tanh critic (the paper's) has none to count (NaN)."""
+    from uav_torchrl.algos.diagnostics import dead_unit_share
+
+    env = make_env(EnvConfig(max_steps=20), None, num_envs=2, seed=0)
+    critic = make_critic({**ALGO, "critic_activation": "relu"}, env)
+    linears = [m for m in critic.modules() if isinstance(m, torch.nn.Linear)]
+    with torch.no_grad():
+        for lin in linears:
+            lin.weight.zero_()
+        linears[0].bias.fill_(1.0)
+        linears[1].bias.fill_(1.0)
+        linears[1].bias[:8] = -1.0
+    obs = torch.randn(50, env.observation_spec["policy_observation"].shape[-1])
+    act = torch.rand(50, 1) * 2 - 1
+    assert dead_unit_share(critic, obs, act) == pytest.approx(8 / 64)
+    tanh = make_critic({**ALGO, "critic_activation": "tanh"}, env)
+    assert math.isnan(dead_unit_share(tanh, obs, act))

@@ -16,6 +16,7 @@ from typing import Any
 import torch
 from tensordict import TensorDict
 from tensordict.nn import TensorDictModule
+from torch import nn
 
 from uav_torchrl.algos.checkpoint import TrainedAgent
 from uav_torchrl.algos.factory import OBS, PRIVILEGED, ActionBound, blocked_mask
@@ -37,6 +38,7 @@ DIAGNOSTIC_FIELDS = (
     "correction_compass_r",
     "prior_saturated_share",
     "bound_blocked_share",
+    "critic_dead_units",
 )
 
 
@@ -157,6 +159,7 @@ def held_out_diagnostics(
         out["correction_mean_free"] = float(correction[free].mean())
         out["correction_compass_r"] = compass_r(correction[free], rec["heading"][alive][free])
     out["prior_saturated_share"] = float((raw0.abs() > omega_max).float().mean())
+    out["critic_dead_units"] = dead_unit_share(critic, obs.to(dev), act.to(dev), priv)
     bound = next((m for m in actor.modules() if isinstance(m, ActionBound)), None)
     if bound is not None:  # where the actor's gradient dQ/da * da/draw is zeroed by the bound
         obs = obs.to(dev)
@@ -167,6 +170,27 @@ def held_out_diagnostics(
         blocked = blocked_mask(raw, bound.low, bound.high, -dq, bound.mode == "inward")
         out["bound_blocked_share"] = float(blocked.float().mean())
     return out
+
+
+def dead_unit_share(
+    critic: TensorDictModule, obs: torch.Tensor, action: torch.Tensor, privileged: torch.Tensor | None = None
+) -> float:
+    """Share of the critic's ReLU hidden units (all layers together) that output 0 on every one of the given
+    (state, action) pairs: dead units, which no longer learn (their Adam moments decay into float32
+    denormals, see ``flush_denormal``). NaN for a critic without ReLUs (the paper's tanh)."""
+    outputs: list[torch.Tensor] = []
+    relus = [m for m in critic.modules() if isinstance(m, nn.ReLU)]
+    hooks = [m.register_forward_hook(lambda _m, _i, out: outputs.append(out.detach())) for m in relus]
+    try:
+        with torch.no_grad():
+            _q(critic, obs, action, privileged)
+    finally:
+        for h in hooks:
+            h.remove()
+    if not outputs:
+        return math.nan
+    dead = sum(int(((o.reshape(-1, o.shape[-1]) > 0).sum(0) == 0).sum()) for o in outputs)
+    return dead / sum(o.shape[-1] for o in outputs)
 
 
 def compass_r(values: torch.Tensor, heading: torch.Tensor) -> float:
