@@ -140,9 +140,9 @@ def flush_denormals_on() -> bool:
 @contextlib.contextmanager
 def flush_denormals(enabled: bool) -> Iterator[None]:
     """``torch.set_flush_denormal(enabled)`` for the block, the previous setting restored after. Training with
-    it: Adam moments of parameters whose gradients stay 0 (masked KAN edges, dead ReLU units) decay through
-    the denormal range, where CPU arithmetic is ~100x slower (fused Adam 0.2 -> 1.1 ms per step in a profiled
-    run); flushing them to 0 leaves the per-episode log unchanged (docs/performance.md)."""
+    it: the Adam moments of the critic's dead ReLU units (gradients 0 from then on) decay through the float32
+    denormal range, where the CPU is slow (fused Adam 0.2 -> 1.1 ms per step in a profiled run); flushing them
+    to 0 left the per-episode log of a 100-episode run unchanged (docs/performance.md)."""
     before = flush_denormals_on()
     torch.set_flush_denormal(bool(enabled))
     try:

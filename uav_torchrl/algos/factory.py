@@ -314,9 +314,9 @@ class FusedSoftUpdate(SoftUpdate):
     is noticed and the pairs collected again."""
 
     def _collect(self) -> None:
-        keys = list(self._sources.keys(True, True))
+        keys = list(self._sources.keys(True, True))  # (network params name, ...): the leaves are nested
         src = [self._sources.get(k) for k in keys]
-        tgt = [self._targets.get(("target_" + k[0], *k[1:]) if isinstance(k, tuple) else "target_" + k) for k in keys]
+        tgt = [self._targets.get(("target_" + k[0], *k[1:])) for k in keys]
         self._pairs = ([t.data for t in tgt], [s.data for s in src])
         self._ptrs = [t.data_ptr() for t in tgt] + [s.data_ptr() for s in src]
         self._tensors = tgt + src
