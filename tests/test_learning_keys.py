@@ -126,7 +126,12 @@ def test_reward_scale_multiplies_the_rewards_the_critic_sees():
 
 
 @pytest.mark.parametrize(
-    "key,value,layer", [("critic_activation", "relu", torch.nn.ReLU), ("critic_layer_norm", True, torch.nn.LayerNorm)]
+    "key,value,layer",
+    [
+        ("critic_activation", "relu", torch.nn.ReLU),
+        ("critic_activation", "leaky_relu", torch.nn.LeakyReLU),
+        ("critic_layer_norm", True, torch.nn.LayerNorm),
+    ],
 )
 def test_critic_keys_change_the_critic(key, value, layer):
     env = make_env(EnvConfig(), None, num_envs=2, seed=0)
@@ -419,3 +424,25 @@ def test_dead_unit_share_counts_relu_units_off_on_every_state():
     assert dead_unit_share(critic, obs, act) == pytest.approx(8 / 64)
     tanh = make_critic({**ALGO, "critic_activation": "tanh"}, env)
     assert math.isnan(dead_unit_share(tanh, obs, act))
+
+
+def test_dead_unit_share_of_a_leaky_critic_counts_units_below_zero_everywhere():
+    """A leaky ReLU never outputs exactly 0: the units counted are those below 0 on every state (here 5 of
+    layer 1's biases -1 with zero weights: 5 of 64), and a leaky unit still passes a gradient (slope 0.01)."""
+    from uav_torchrl.algos.diagnostics import dead_unit_share
+
+    env = make_env(EnvConfig(max_steps=20), None, num_envs=2, seed=0)
+    critic = make_critic({**ALGO, "critic_activation": "leaky_relu"}, env)
+    linears = [m for m in critic.modules() if isinstance(m, torch.nn.Linear)]
+    with torch.no_grad():
+        for lin in linears[:2]:
+            lin.weight.zero_()
+            lin.bias.fill_(1.0)
+        linears[0].bias[:5] = -1.0
+    obs = torch.randn(50, env.observation_spec["policy_observation"].shape[-1])
+    act = torch.rand(50, 1) * 2 - 1
+    assert dead_unit_share(critic, obs, act) == pytest.approx(5 / 64)
+    leaky = next(m for m in critic.modules() if isinstance(m, torch.nn.LeakyReLU))
+    x = torch.tensor([-2.0], requires_grad=True)
+    leaky(x).sum().backward()
+    assert float(x.grad) == pytest.approx(0.01)

@@ -177,9 +177,10 @@ def dead_unit_share(
 ) -> float:
     """Share of the critic's ReLU hidden units (all layers together) that output 0 on every one of the given
     (state, action) pairs: dead units, which no longer learn (their Adam moments decay into float32
-    denormals, see ``flush_denormal``). NaN for a critic without ReLUs (the paper's tanh)."""
+    denormals, see ``flush_denormal``). For a leaky ReLU, the units below 0 on every pair (they learn
+    through the 0.01 slope only). NaN for a critic without either (the paper's tanh)."""
     outputs: list[torch.Tensor] = []
-    relus = [m for m in critic.modules() if isinstance(m, nn.ReLU)]
+    relus = [m for m in critic.modules() if isinstance(m, nn.ReLU | nn.LeakyReLU)]
     hooks = [m.register_forward_hook(lambda _m, _i, out: outputs.append(out.detach())) for m in relus]
     try:
         with torch.no_grad():

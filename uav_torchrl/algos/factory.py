@@ -30,8 +30,8 @@ KAN_IMPLS = ("lean", "pykan")  # LeanKAN (vectorised) or pykan's MultKAN itself 
 OBS = "policy_observation"
 PRIVILEGED = "privileged_obs"  # what an asymmetric critic sees beside OBS (env.privileged_blocks > 0)
 #: hidden activation of the critic (algo.critic_activation); tanh is torchrl MLP's default, which the
-#: paper-literal set-up has always used
-CRITIC_ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU}
+#: paper-literal set-up has always used; leaky_relu (slope 0.01 below 0) keeps a gradient in units a ReLU loses
+CRITIC_ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU, "leaky_relu": nn.LeakyReLU}
 
 
 def check_algo(name: str) -> str:
