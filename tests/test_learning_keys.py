@@ -405,22 +405,29 @@ def test_fused_soft_update_equals_torchrls_soft_update(kind):
     assert any(not torch.equal(after_ours[k], before[k]) for k in after_ours)  # the targets did move
 
 
+def _hand_built_critic(activation: str, layer: int, n_off: int):
+    """A small critic with zero weights, hidden biases +1 and the first ``n_off`` biases of hidden ``layer`` -1
+    (those units are below 0 on every state), and 50 random (state, action) pairs to count them on."""
+    env = make_env(EnvConfig(max_steps=20), None, num_envs=2, seed=0)
+    critic = make_critic({**ALGO, "critic_activation": activation}, env)
+    linears = [m for m in critic.modules() if isinstance(m, torch.nn.Linear)]
+    with torch.no_grad():
+        for lin in linears:
+            lin.weight.zero_()
+        for lin in linears[:2]:
+            lin.bias.fill_(1.0)
+        linears[layer].bias[:n_off] = -1.0
+    obs = torch.randn(50, env.observation_spec["policy_observation"].shape[-1])
+    act = torch.rand(50, 1) * 2 - 1
+    return critic, env, obs, act
+
+
 def test_dead_unit_share_counts_relu_units_off_on_every_state():
     """critic_dead_units: with zero weights, layer 1 biases +1 and 8 of layer 2's 32 biases -1, exactly 8 of the
     64 hidden units are 0 on every state; a tanh critic (the paper's) has none to count (NaN)."""
     from uav_torchrl.algos.diagnostics import dead_unit_share
 
-    env = make_env(EnvConfig(max_steps=20), None, num_envs=2, seed=0)
-    critic = make_critic({**ALGO, "critic_activation": "relu"}, env)
-    linears = [m for m in critic.modules() if isinstance(m, torch.nn.Linear)]
-    with torch.no_grad():
-        for lin in linears:
-            lin.weight.zero_()
-        linears[0].bias.fill_(1.0)
-        linears[1].bias.fill_(1.0)
-        linears[1].bias[:8] = -1.0
-    obs = torch.randn(50, env.observation_spec["policy_observation"].shape[-1])
-    act = torch.rand(50, 1) * 2 - 1
+    critic, env, obs, act = _hand_built_critic("relu", layer=1, n_off=8)
     assert dead_unit_share(critic, obs, act) == pytest.approx(8 / 64)
     tanh = make_critic({**ALGO, "critic_activation": "tanh"}, env)
     assert math.isnan(dead_unit_share(tanh, obs, act))
@@ -431,16 +438,7 @@ def test_dead_unit_share_of_a_leaky_critic_counts_units_below_zero_everywhere():
     layer 1's biases -1 with zero weights: 5 of 64), and a leaky unit still passes a gradient (slope 0.01)."""
     from uav_torchrl.algos.diagnostics import dead_unit_share
 
-    env = make_env(EnvConfig(max_steps=20), None, num_envs=2, seed=0)
-    critic = make_critic({**ALGO, "critic_activation": "leaky_relu"}, env)
-    linears = [m for m in critic.modules() if isinstance(m, torch.nn.Linear)]
-    with torch.no_grad():
-        for lin in linears[:2]:
-            lin.weight.zero_()
-            lin.bias.fill_(1.0)
-        linears[0].bias[:5] = -1.0
-    obs = torch.randn(50, env.observation_spec["policy_observation"].shape[-1])
-    act = torch.rand(50, 1) * 2 - 1
+    critic, _, obs, act = _hand_built_critic("leaky_relu", layer=0, n_off=5)
     assert dead_unit_share(critic, obs, act) == pytest.approx(5 / 64)
     leaky = next(m for m in critic.modules() if isinstance(m, torch.nn.LeakyReLU))
     x = torch.tensor([-2.0], requires_grad=True)
