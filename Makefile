@@ -19,12 +19,16 @@ run: setup
 rollout: setup
 	$(BIN)/python -m uav_torchrl.rollout $(ARGS)
 
+# One pytest worker per core (pytest-xdist; tests/conftest.py gives each one torch thread); tests that share
+# an expensive module fixture carry @pytest.mark.xdist_group so that one worker runs it once.
+PYTEST := $(BIN)/python -m pytest -q -n auto --dist loadgroup
+
 test: setup
 	$(BIN)/python -m ruff check .
-	$(BIN)/python -m pytest -q
+	$(PYTEST)
 
 test-quick: setup
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(PYTEST) -m "not slow"
 
 lint: setup
 	$(BIN)/python -m ruff check .

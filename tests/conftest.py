@@ -8,6 +8,8 @@ import pytest
 import torch
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+# One thread per test process and per subprocess it starts (pytest -n 2 runs two workers on the 2 cores).
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 torch.set_num_threads(1)
 
 from uav_torchrl.envs import UAVSearchTrackEnv  # noqa: E402

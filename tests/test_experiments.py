@@ -40,6 +40,7 @@ def quick_root(tmp_path_factory):
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("quick_profiles")  # one worker runs the module fixture once (make test: --dist loadgroup)
 def test_every_quick_profile_writes_figures_data_and_summary(quick_root):
     assert {e[0] for e in EXPERIMENTS} == set(QUICK.values())
     for folder in QUICK.values():
@@ -52,6 +53,7 @@ def test_every_quick_profile_writes_figures_data_and_summary(quick_root):
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("quick_profiles")
 def test_report_renders_every_experiment_and_refuses_missing_inputs(quick_root, tmp_path):
     report = build_report(quick_root, tmp_path / "report", ["full", "quick"])
     text = report.read_text()
