@@ -8,7 +8,7 @@ import pytest
 import torch
 
 os.environ.setdefault("MPLBACKEND", "Agg")
-# One thread per test process and per subprocess it starts (pytest -n 2 runs two workers on the 2 cores).
+# One thread per test process and per subprocess it starts (make test runs one pytest worker per core).
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 torch.set_num_threads(1)
 
