@@ -110,6 +110,7 @@ ALGO_BAD = {
     "policy_noise": -0.2,
     "noise_clip": -0.5,
     "prior_weight": -1.0,
+    "avoid_first_range": -3.0,
     "demo_episodes": 0,
     "demo_ratio": 2.0,
     "bc_weight": -1.0,

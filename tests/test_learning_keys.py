@@ -360,6 +360,36 @@ def test_correction_gate_is_kbddpg_only_and_named():
         make_actor({**ALGO, "correction_gate": "always"}, env)
 
 
+def test_avoid_first_range_drops_the_target_term_of_the_gates_prior_near_an_obstacle():
+    """algo.avoid_first_range=D: where the gate holds the prior and an obstacle is in view closer than D cells, the
+    action is clip(-10 phi_o) (the prior with phi_g = 0); farther, or with the gate open, nothing changes."""
+    env = make_env(EnvConfig(max_steps=20), None, num_envs=8, seed=0)
+    names = env.transform[-1].feature_names
+    columns = ("rho_o", "phi_o", "phi_g", "obstacle_visible", "target_visible")
+    rho, phi_o, phi_g, ov, tv = (names.index(c) for c in columns)
+    gate = {**ALGO, "correction_gate": "target_or_obstacle"}
+    actor = make_actor({**gate, "avoid_first_range": 6.0}, env)
+    plain = make_actor(gate, env)
+    (bound,) = [m for m in actor.modules() if isinstance(m, ActionBound)]
+    assert bound.avoid_first.threshold == pytest.approx(6.0 / 12.0)  # the state's rho_o is rho / R
+    obs = env.rollout(20, PriorPolicy(), break_when_any_done=False).reshape(-1)["policy_observation"][:6].clone()
+    obs[:, phi_o], obs[:, phi_g] = 0.05, 1.2  # avoidance -0.5 against a target pull of +1.2: the prior says +0.7
+    obs[:, rho] = torch.tensor([3.0, 5.9, 6.1, 3.0, 3.0, 12.0]) / 12.0
+    obs[:, ov] = torch.tensor([1.0, 1.0, 1.0, 0.0, 1.0, 0.0])
+    obs[:, tv] = torch.tensor([1.0, 0.0, 1.0, 1.0, 1.0, 0.0])
+    with torch.no_grad():
+        for p in [*actor.parameters(), *plain.parameters()]:  # a trained correction, the same in both actors
+            p.add_(0.3 * torch.ones_like(p))
+        out = bound(obs)[:, 0]
+        ref = plain.module(obs)[:, 0]
+    expected = torch.tensor([-0.5, -0.5, 0.7, 0.7, -0.5])  # rows 0, 1, 4: near and in view -> -10 phi_o only
+    torch.testing.assert_close(out[:5], expected, atol=1e-5, rtol=0)
+    torch.testing.assert_close(out[2:4], ref[2:4])  # beyond D, or no obstacle flag: the gate's prior as without the key
+    assert out[5] == ref[5] and abs(float(out[5]) - float(prior_action(obs[5:6], 12, 10.0, 1.0))) > 1e-2  # gate open
+    with pytest.raises(ValueError, match="algo.avoid_first_range=6: needs algo.correction_gate"):
+        make_actor({**ALGO, "avoid_first_range": 6.0}, env)
+
+
 @pytest.mark.parametrize("kind", ["ddpg", "td3"])
 def test_fused_soft_update_equals_torchrls_soft_update(kind):
     """FusedSoftUpdate (one _foreach_lerp_ over every target/source pair) moves every target parameter exactly

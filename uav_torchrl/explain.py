@@ -176,7 +176,7 @@ def explain(
     expr = formula_of(model, names)
     formula_net: torch.nn.Module = FormulaPolicy(expr, names, bound.low, bound.high)
     if bound.gate_columns:  # algo.correction_gate: the formula speaks where the actor's gate is open
-        gates = {"gate_columns": bound.gate_columns, "start": bound.start}
+        gates = {"gate_columns": bound.gate_columns, "start": bound.start, "avoid_first": bound.avoid_first}
         formula_net = ActionBound(formula_net, bound.low, bound.high, **gates)
     with torch.no_grad():
         agreement = _agreement(agent.actor.module(check_states), formula_net(check_states))

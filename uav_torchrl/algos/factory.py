@@ -17,13 +17,13 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
 from torchrl.envs import TransformedEnv
-from torchrl.envs.transforms import Transform
+from torchrl.envs.transforms import Compose, Transform
 from torchrl.modules import MLP, AdditiveGaussianModule, ValueOperator
 from torchrl.objectives import DDPGLoss, SoftUpdate
 
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.models import LeanKAN, build_prior_kan
-from uav_torchrl.transforms import feature_names_for, make_state_transforms
+from uav_torchrl.transforms import PolicyObservation, feature_names_for, make_state_transforms
 
 ALGOS = ("ddpg", "kan_ddpg", "kbddpg", "ddpgfd")
 KAN_IMPLS = ("lean", "pykan")  # LeanKAN (vectorised) or pykan's MultKAN itself (the reference)
@@ -57,6 +57,17 @@ BOUNDS = ("clamp", "inward")  # how KAN actors keep the action in range (algo.ac
 #: where KbDDPG's learned correction pi - pi0 is switched off (algo.correction_gate; beyond the paper):
 #: the policy-state flag columns that, when on, make the actor output the prior pi0(s) exactly
 GATES = {"none": (), "target": ("target_visible",), "target_or_obstacle": ("target_visible", "obstacle_visible")}
+
+
+class AvoidFirst(NamedTuple):
+    """``algo.avoid_first_range`` (beyond the paper): where the gate holds the prior and an obstacle is in view
+    closer than ``threshold`` (the state's rho_o units), the prior reads phi_g = 0, so it steers by the avoidance
+    term alone instead of letting the target bearing cancel it (the border collisions of docs/learning.md)."""
+
+    rho_o: int  # state column of the obstacle range
+    obstacle_visible: int  # state column of the obstacle flag
+    phi_g: int  # state column of the target bearing the prior stops reading
+    threshold: float  # rho_o (as the state holds it) below which the avoidance term rules
 
 
 class _BoundGradient(torch.autograd.Function):
@@ -110,6 +121,7 @@ class ActionBound(nn.Module):
         mode: str = "clamp",
         gate_columns: Sequence[int] = (),
         start: nn.Module | None = None,
+        avoid_first: AvoidFirst | None = None,
     ) -> None:
         super().__init__()
         if mode not in BOUNDS:
@@ -119,6 +131,9 @@ class ActionBound(nn.Module):
         self.register_buffer("high", high.clone())
         self.stats: dict[str, float] = {"blocked": float("nan")}
         self.gate_columns = tuple(int(c) for c in gate_columns)
+        if avoid_first is not None and not self.gate_columns:
+            raise ValueError("ActionBound: avoid_first acts on the gate's prior and needs gate_columns")
+        self.avoid_first = avoid_first
         # the correction gate's reference: a frozen copy of the starting network (KbDDPG: the prior), kept
         # out of the module's parameters and state dict (no optimiser, target net or checkpoint sees it;
         # a rebuilt actor rebuilds it from the prior before loading trained weights)
@@ -145,9 +160,19 @@ class ActionBound(nn.Module):
         if not self._start:
             return out
         with torch.no_grad():
-            ref = self._start[0](obs)
+            ref = self._start[0](self._reference_input(obs))
             open_ = (obs[..., list(self.gate_columns)] < 0.5).all(dim=-1, keepdim=True)
         return torch.where(open_, out, ref)
+
+    def _reference_input(self, obs: torch.Tensor) -> torch.Tensor:
+        """The state the gate's prior reads: ``obs``, with phi_g = 0 where ``avoid_first`` says the obstacle rules."""
+        af = self.avoid_first
+        if af is None:
+            return obs
+        near = (obs[..., af.obstacle_visible] >= 0.5) & (obs[..., af.rho_o] < af.threshold)
+        ref_obs = obs.clone()
+        ref_obs[..., af.phi_g] = torch.where(near, torch.zeros_like(obs[..., af.phi_g]), obs[..., af.phi_g])
+        return ref_obs
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         return _BoundGradient.apply(self.raw(obs), self.low, self.high, self.mode == "inward", self.stats)
@@ -217,8 +242,35 @@ def make_actor(algo: Mapping[str, Any], env: TransformedEnv) -> TensorDictModule
         if gate != "none" and name != "kbddpg":
             raise ValueError(f"algo.correction_gate={gate!r}: only KbDDPG has a prior to fall back on (algo {name!r})")
         columns = [names.index(c) for c in GATES[gate]]
-        net = ActionBound(LeanKAN(kan) if impl == "lean" else _Pykan(kan), low, high, bound, columns)
+        avoid = _avoid_first(algo, env, names, gate)
+        net = ActionBound(LeanKAN(kan) if impl == "lean" else _Pykan(kan), low, high, bound, columns, avoid_first=avoid)
     return TensorDictModule(net, in_keys=[OBS], out_keys=["action"])
+
+
+def _avoid_first(algo: Mapping[str, Any], env: TransformedEnv, names: list[str], gate: str) -> AvoidFirst | None:
+    """``algo.avoid_first_range`` (cells; 0 = off, the paper) as the state columns and threshold it acts on."""
+    cells = float(algo.get("avoid_first_range", 0.0))
+    if cells <= 0:
+        return None
+    if gate == "none":
+        raise ValueError(f"algo.avoid_first_range={cells:g}: needs algo.correction_gate (it changes the gate's prior)")
+    rho_scale = next((t.rho_scale for t in _transforms(env) if isinstance(t, PolicyObservation)), 1.0)
+    return AvoidFirst(
+        names.index("rho_o"), names.index("obstacle_visible"), names.index("phi_g"), cells * float(rho_scale)
+    )
+
+
+def _transforms(env: TransformedEnv) -> list[Transform]:
+    """The env's transforms, flattened out of any Compose."""
+    out: list[Transform] = []
+    stack = [getattr(env, "transform", None)]
+    while stack:
+        t = stack.pop(0)
+        if isinstance(t, Compose):
+            stack[:0] = list(t)
+        elif t is not None:
+            out.append(t)
+    return out
 
 
 def make_critic(algo: Mapping[str, Any], env: TransformedEnv) -> ValueOperator:
