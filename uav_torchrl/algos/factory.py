@@ -171,7 +171,7 @@ class ActionBound(nn.Module):
             return obs
         near = (obs[..., af.obstacle_visible] >= 0.5) & (obs[..., af.rho_o] < af.threshold)
         ref_obs = obs.clone()
-        ref_obs[..., af.phi_g] = torch.where(near, torch.zeros_like(obs[..., af.phi_g]), obs[..., af.phi_g])
+        ref_obs[..., af.phi_g] = obs[..., af.phi_g].masked_fill(near, 0.0)
         return ref_obs
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
@@ -254,23 +254,20 @@ def _avoid_first(algo: Mapping[str, Any], env: TransformedEnv, names: list[str],
         return None
     if gate == "none":
         raise ValueError(f"algo.avoid_first_range={cells:g}: needs algo.correction_gate (it changes the gate's prior)")
-    rho_scale = next((t.rho_scale for t in _transforms(env) if isinstance(t, PolicyObservation)), 1.0)
-    return AvoidFirst(
-        names.index("rho_o"), names.index("obstacle_visible"), names.index("phi_g"), cells * float(rho_scale)
-    )
+    states = [t for t in _flat(env.transform) if isinstance(t, PolicyObservation)]
+    if not states:
+        raise ValueError(f"algo.avoid_first_range={cells:g}: no PolicyObservation in the env to scale rho_o")
+    threshold = cells * float(states[-1].rho_scale)
+    return AvoidFirst(names.index("rho_o"), names.index("obstacle_visible"), names.index("phi_g"), threshold)
 
 
-def _transforms(env: TransformedEnv) -> list[Transform]:
-    """The env's transforms, flattened out of any Compose."""
-    out: list[Transform] = []
-    stack = [getattr(env, "transform", None)]
-    while stack:
-        t = stack.pop(0)
-        if isinstance(t, Compose):
-            stack[:0] = list(t)
-        elif t is not None:
-            out.append(t)
-    return out
+def _flat(transform: Transform) -> Iterator[Transform]:
+    """A transform and, inside any Compose, every transform it holds, in order."""
+    if isinstance(transform, Compose):
+        for t in transform:
+            yield from _flat(t)
+    else:
+        yield transform
 
 
 def make_critic(algo: Mapping[str, Any], env: TransformedEnv) -> ValueOperator:
