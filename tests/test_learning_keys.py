@@ -388,6 +388,8 @@ def test_avoid_first_range_drops_the_target_term_of_the_gates_prior_near_an_obst
     assert out[5] == ref[5] and abs(float(out[5]) - float(prior_action(obs[5:6], 12, 10.0, 1.0))) > 1e-2  # gate open
     with pytest.raises(ValueError, match="algo.avoid_first_range=6: needs algo.correction_gate"):
         make_actor({**ALGO, "avoid_first_range": 6.0}, env)
+    with pytest.raises(ValueError, match="algo.avoid_first_range=6: KbDDPG only"):  # kan_ddpg has no prior to change
+        make_actor({**ALGO, "name": "kan_ddpg", "avoid_first_range": 6.0}, env)
 
 
 @pytest.mark.parametrize("kind", ["ddpg", "td3"])

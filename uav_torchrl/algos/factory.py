@@ -242,16 +242,20 @@ def make_actor(algo: Mapping[str, Any], env: TransformedEnv) -> TensorDictModule
         if gate != "none" and name != "kbddpg":
             raise ValueError(f"algo.correction_gate={gate!r}: only KbDDPG has a prior to fall back on (algo {name!r})")
         columns = [names.index(c) for c in GATES[gate]]
-        avoid = _avoid_first(algo, env, names, gate)
+        avoid = _avoid_first(algo, env, names, gate, name)
         net = ActionBound(LeanKAN(kan) if impl == "lean" else _Pykan(kan), low, high, bound, columns, avoid_first=avoid)
     return TensorDictModule(net, in_keys=[OBS], out_keys=["action"])
 
 
-def _avoid_first(algo: Mapping[str, Any], env: TransformedEnv, names: list[str], gate: str) -> AvoidFirst | None:
+def _avoid_first(
+    algo: Mapping[str, Any], env: TransformedEnv, names: list[str], gate: str, name: str = "kbddpg"
+) -> AvoidFirst | None:
     """``algo.avoid_first_range`` (cells; 0 = off, the paper) as the state columns and threshold it acts on."""
     cells = float(algo.get("avoid_first_range", 0.0))
     if cells <= 0:
         return None
+    if name != "kbddpg":
+        raise ValueError(f"algo.avoid_first_range={cells:g}: KbDDPG only (it changes the prior; algo {name!r})")
     if gate == "none":
         raise ValueError(f"algo.avoid_first_range={cells:g}: needs algo.correction_gate (it changes the gate's prior)")
     states = [t for t in _flat(env.transform) if isinstance(t, PolicyObservation)]
