@@ -248,7 +248,7 @@ def make_actor(algo: Mapping[str, Any], env: TransformedEnv) -> TensorDictModule
 
 
 def _avoid_first(
-    algo: Mapping[str, Any], env: TransformedEnv, names: list[str], gate: str, name: str = "kbddpg"
+    algo: Mapping[str, Any], env: TransformedEnv, names: list[str], gate: str, name: str
 ) -> AvoidFirst | None:
     """``algo.avoid_first_range`` (cells; 0 = off, the paper) as the state columns and threshold it acts on."""
     cells = float(algo.get("avoid_first_range", 0.0))
