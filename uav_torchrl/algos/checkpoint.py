@@ -23,6 +23,7 @@ CONFIG_SECTIONS = ("algo", "env", "state", "predict")
 OBSERVED_ENV_KEYS = (
     "search_block",
     "search_distance_weight",
+    "sweep_cue",
     "density_patch",
     "density_patch_span",
     "obstacle_bearing_power",

@@ -1,7 +1,9 @@
 """Hand-written policies: the paper's prior policy and the search baselines of Sec 4.3."""
 
+from uav_torchrl.envs.sweep import coverage_waypoints
+
 from .prior import OBSERVATION_SYMBOLS, OraclePrior, PriorPolicy, prior_expression
-from .search import CoveragePathPlanner, RandomWalk, coverage_waypoints
+from .search import CoveragePathPlanner, RandomWalk
 
 __all__ = [
     "OBSERVATION_SYMBOLS",

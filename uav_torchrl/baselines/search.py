@@ -13,7 +13,8 @@ import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 
-from uav_torchrl.envs import EnvConfig, wrap_angle
+from uav_torchrl.envs import EnvConfig
+from uav_torchrl.envs.sweep import CoverageSweep
 from uav_torchrl.validation import integer_at_least
 
 
@@ -65,29 +66,6 @@ class _SearchPolicy(TensorDictModuleBase):
         return td
 
 
-def coverage_waypoints(size: int, fov_radius: float, regions_per_side: int = 2, overlap: float = 0.1) -> torch.Tensor:
-    """Boustrophedon waypoints [K, 2]: the map is split into ``regions_per_side`` x ``regions_per_side``
-    sub-regions visited in a serpentine; each is swept by back-and-forth lanes along y spaced
-    2R (1 - overlap) apart and R (1 - 2 overlap) from the region border, so an empty map is covered."""
-    edges = torch.linspace(0.0, size - 1.0, regions_per_side + 1)
-    margin = fov_radius * (1 - 2 * overlap)
-    spacing = 2 * fov_radius * (1 - overlap)
-    points: list[tuple[float, float]] = []
-    for row in range(regions_per_side):
-        cols = range(regions_per_side) if row % 2 == 0 else reversed(range(regions_per_side))
-        for col in cols:
-            x0, x1 = float(edges[col]) + margin, float(edges[col + 1]) - margin
-            y0, y1 = float(edges[row]) + margin, float(edges[row + 1]) - margin
-            lanes = max(2, math.ceil((x1 - x0) / spacing) + 1)
-            xs = torch.linspace(x0, x1, lanes).tolist()
-            if col % 2 == 1 and row % 2 == 0 or col % 2 == 0 and row % 2 == 1:
-                xs = xs[::-1]  # continue from the side nearest to the previous region
-            for k, x in enumerate(xs):
-                ys = (y0, y1) if k % 2 == 0 else (y1, y0)
-                points += [(x, ys[0]), (x, ys[1])]
-    return torch.tensor(points)
-
-
 class CoveragePathPlanner(_SearchPolicy):
     """Coverage path planning (Sec 4.3, [6]): back-and-forth sweeps of sub-regions with reactive
     obstacle avoidance; follows the target while it is seen (``track_target``) and resumes the sweep
@@ -100,18 +78,18 @@ class CoveragePathPlanner(_SearchPolicy):
         super().__init__(env_config, **kw)
         integer_at_least("regions_per_side", regions_per_side)
         self.track_target = track_target
-        self.register_buffer("waypoints", coverage_waypoints(env_config.size, env_config.fov_radius, regions_per_side))
+        self.sweep = CoverageSweep(env_config, regions_per_side)
         self._wp: torch.Tensor | None = None
         self._deadline: torch.Tensor | None = None
 
-    def _set_deadline(self, pos: torch.Tensor, which: torch.Tensor) -> None:
-        assert self._wp is not None and self._deadline is not None
-        dist = (self.waypoints[self._wp[which]] - pos[which]).norm(dim=1)
-        self._deadline[which] = (1.5 * dist / self.cfg.uav_speed).ceil().long() + 15
+    @property
+    def waypoints(self) -> torch.Tensor:
+        return self.sweep.waypoints
 
     def forward(self, td: TensorDictBase) -> TensorDictBase:
         pos, heading = td["uav_position"], td["uav_heading"][:, 0]
         n = pos.shape[0]
+        self.sweep.to(pos.device)
         start = td["step_count"][:, 0] == 0
         if self._wp is None or self._wp.shape[0] != n:
             self._wp = torch.zeros(n, dtype=torch.long, device=pos.device)
@@ -119,31 +97,12 @@ class CoveragePathPlanner(_SearchPolicy):
             start = torch.ones(n, dtype=torch.bool, device=pos.device)
         assert self._deadline is not None
         if start.any():  # begin at the nearest waypoint, then go round the cycle
-            d = torch.cdist(pos[start], self.waypoints)
-            self._wp[start] = d.argmin(dim=1)
-            self._set_deadline(pos, start)
-        k = len(self.waypoints)
-        target = self.waypoints[self._wp]
-        rel = target - pos
-        reached = rel.norm(dim=1) < self.cfg.uav_speed
+            self._wp[start], self._deadline[start] = self.sweep.start(pos[start])
         tracking = td["target_visible"][:, 0] & self.track_target
-        self._deadline -= (~tracking).long()
-        # a waypoint just behind a near obstacle is probably inside it: skip it
-        rho, phi = td["obstacle_obs"][:, 0], td["obstacle_obs"][:, 1]
-        bearing = wrap_angle(torch.atan2(rel[:, 1], rel[:, 0]) - heading)
-        blocked = (
-            td["obstacle_visible"][:, 0]
-            & (rho < 0.75 * self.cfg.fov_radius)
-            & (wrap_angle(bearing - phi).abs() < math.pi / 4)
-            & (rel.norm(dim=1) < rho + 2 * self.cfg.obstacle_radius[1])
+        self._wp, self._deadline = self.sweep.step(
+            self._wp, self._deadline, pos, heading, td["obstacle_obs"], td["obstacle_visible"][:, 0], tracking
         )
-        advance = reached | (self._deadline <= 0) | (blocked & ~tracking)
-        if advance.any():
-            self._wp[advance] = (self._wp[advance] + 1) % k
-            self._set_deadline(pos, advance)
-            target = self.waypoints[self._wp]
-        rel = target - pos
-        goal = wrap_angle(torch.atan2(rel[:, 1], rel[:, 0]) - heading)
+        goal = self.sweep.bearing(self._wp, pos, heading)
         goal = torch.where(tracking, td["target_obs"][:, 1], goal)
         return self._write(td, self._steer_around(td, goal))
 

@@ -58,6 +58,7 @@ class EnvConfig:
     # --- beyond the paper (issue 12): a search cue read from the information density --------------
     search_block: int = 0  # > 0: emit search_obs, the bearing to the least-visited block of this side (cells)
     search_distance_weight: float = 0.3  # block score: mean density / uniform + this * distance / M
+    sweep_cue: bool = False  # true: emit search_obs, the bearing to the coverage sweep's current waypoint (session 16)
     # --- beyond the paper (issue 12): what an asymmetric critic sees and the actor does not -------------
     privileged_blocks: int = 0  # > 0: emit privileged_obs (B x B block means of Phi, true target offset, pose, time)
     # --- beyond the paper (issue 12, session 5): the local information density in the actor's state -----
@@ -189,6 +190,10 @@ class EnvConfig:
             bad("search_block", f"must lie in [0, size = {self.size}] (0: off)")
         if number("search_distance_weight") < 0:
             bad("search_distance_weight", "must be non-negative")
+        if not isinstance(self.sweep_cue, bool):
+            bad("sweep_cue", "must be true or false")
+        if self.sweep_cue and self.search_block > 0:
+            bad("sweep_cue", f"is a second search cue: set env.search_block={self.search_block} to 0 or this to false")
         if not 0 <= number("privileged_blocks", integer=True) <= min(16, self.size):
             bad("privileged_blocks", f"must lie in [0, {min(16, self.size)}] (0: off)")
         if not 0 <= number("density_patch", integer=True) <= 15:

@@ -12,6 +12,11 @@ import math
 import torch
 
 
+def wrap_angle(a: torch.Tensor) -> torch.Tensor:
+    """Wrap angles to [-pi, pi)."""
+    return torch.remainder(a + math.pi, 2 * math.pi) - math.pi
+
+
 def random_star_polygons(
     centres: torch.Tensor, radius_range: tuple[float, float], vertices: int, generator: torch.Generator
 ) -> tuple[torch.Tensor, torch.Tensor]:

@@ -22,18 +22,14 @@ from .entropy import InformationDensityMap
 from .fov import COVERED as _COVERED
 from .fov import OBSTACLE as _OBSTACLE
 from .fov import FovKernel
-from .geometry import place_separated_centres, random_star_polygons, rasterise_polygons
+from .geometry import place_separated_centres, random_star_polygons, rasterise_polygons, wrap_angle
 from .raster import render_world
+from .sweep import CoverageSweep
 
 REWARD_TERMS = ("search", "tracking", "loss", "collision")
 PRIVILEGED_EXTRA = 7  # privileged_obs entries before the density blocks: target offset (2), pose (4), time (1)
 _START_CANDIDATES = 16  # candidate start positions drawn per world and round
 _PLACEMENT_ROUNDS = 20  # whole-layout redraws before a world is declared impossible
-
-
-def wrap_angle(a: torch.Tensor) -> torch.Tensor:
-    """Wrap angles to [-pi, pi)."""
-    return torch.remainder(a + math.pi, 2 * math.pi) - math.pi
 
 
 def _vo_offsets(count: int = 24) -> torch.Tensor:
@@ -145,8 +141,11 @@ class UAVSearchTrackEnv(EnvBase):
             "unseen": torch.zeros(n, dtype=torch.long, device=dev),
             "history": torch.zeros((n, cfg.history_length, 2), device=dev),
             "entropy": torch.zeros(n, dtype=torch.float64, device=dev),
+            "sweep_wp": torch.zeros(n, dtype=torch.long, device=dev),  # the sweep cue's cursor (env.sweep_cue)
+            "sweep_deadline": torch.zeros(n, dtype=torch.long, device=dev),
         }
         self._last: dict[str, torch.Tensor] | None = None
+        self._sweep = CoverageSweep(cfg, device=dev) if cfg.sweep_cue else None
         self._block_pool, self._block_centre = self._search_blocks(m, cfg.search_block, dev)
         b = cfg.privileged_blocks  # B x B blocks of about M / B cells (the last may be shorter)
         self._priv_pool = self._search_blocks(m, math.ceil(m / b), dev)[0] if b > 0 else None
@@ -185,7 +184,7 @@ class UAVSearchTrackEnv(EnvBase):
             shape=shape,
             device=dev,
         )
-        if cfg.search_block > 0:
+        if cfg.search_block > 0 or cfg.sweep_cue:
             self.observation_spec["search_obs"] = real(1)
         if cfg.density_patch > 0:
             self.observation_spec["density_obs"] = real(cfg.density_patch**2)
@@ -560,6 +559,8 @@ class UAVSearchTrackEnv(EnvBase):
         )
         if self.config.search_block > 0:
             td.set("search_obs", self._search_bearing(st["uav_pos"], st["uav_theta"]))
+        if self._sweep is not None:
+            td.set("search_obs", self._sweep.bearing(st["sweep_wp"], st["uav_pos"], st["uav_theta"])[:, None])
         if self.config.density_patch > 0:
             td.set("density_obs", self._density_patch(st["uav_pos"], st["uav_theta"]))
         if self._priv_pool is not None:
@@ -611,9 +612,40 @@ class UAVSearchTrackEnv(EnvBase):
         if len(idx):
             self.rng_before_reset = self._generator.get_state()  # training checkpoints replay this reset
             self._new_worlds(idx)
+            self._sweep_restart(idx)
         false = torch.zeros((n, 1), dtype=torch.bool, device=dev)
         assert self._last is not None
         return self._output(self._state, self._last, None, false, false.clone())
+
+    def _sweep_restart(self, idx: torch.Tensor) -> None:
+        """env.sweep_cue: the worlds ``idx`` start their sweep at the nearest waypoint (as the coverage planner
+        does at step 0), and take the cursor step of their first observation."""
+        if self._sweep is None:
+            return
+        assert self._last is not None
+        st, last = dict(self._state), self._last
+        wp, dl = st["sweep_wp"].clone(), st["sweep_deadline"].clone()
+        wp[idx], dl[idx] = self._sweep.start(st["uav_pos"][idx])
+        new_wp, new_dl = self._sweep_step(st, last, wp, dl)
+        sel = torch.zeros_like(wp, dtype=torch.bool)
+        sel[idx] = True
+        st["sweep_wp"], st["sweep_deadline"] = torch.where(sel, new_wp, wp), torch.where(sel, new_dl, dl)
+        self._state = st
+
+    def _sweep_step(
+        self, st: dict[str, torch.Tensor], sense: dict[str, torch.Tensor], wp: torch.Tensor, dl: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """The sweep cursor after observing ``sense`` (the coverage planner's rules, uav_torchrl.envs.sweep)."""
+        assert self._sweep is not None
+        return self._sweep.step(
+            wp,
+            dl,
+            st["uav_pos"],
+            st["uav_theta"],
+            sense["obstacle_obs"],
+            sense["obstacle_visible"][:, 0],
+            sense["target_visible"][:, 0],
+        )
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         cfg, dev, n = self.config, self.device, self.num_envs
@@ -669,6 +701,9 @@ class UAVSearchTrackEnv(EnvBase):
         visible = sense["target_visible"].squeeze(1)
         st["visible"] = visible
         st["unseen"] = torch.where(visible, 0, (old["unseen"] + 1).clamp(max=self._never_seen))
+        st["sweep_wp"], st["sweep_deadline"] = old["sweep_wp"], old["sweep_deadline"]
+        if self._sweep is not None:
+            st["sweep_wp"], st["sweep_deadline"] = self._sweep_step(st, sense, old["sweep_wp"], old["sweep_deadline"])
         t_idx = step.clamp(max=cfg.max_steps)
         ar = torch.arange(n, device=dev)
         self._uav_track[ar, t_idx] = pos
@@ -730,8 +765,9 @@ class UAVSearchTrackEnv(EnvBase):
         st["visible"] = self._last["target_visible"].squeeze(1)
         st["unseen"] = self._unseen_at_reset(st["visible"])
         self._state = st
+        self._sweep_restart(all_idx)
         false = torch.zeros((n, 1), dtype=torch.bool, device=dev)
-        return self._output(st, self._last, None, false, false.clone())
+        return self._output(self._state, self._last, None, false, false.clone())
 
     # ------------------------------------------------------------------ inspection & rendering
     def world_maps(self, world: int = 0) -> dict[str, np.ndarray]:

@@ -66,7 +66,7 @@ def make_state_transforms(
         predicted = predictor_fill is not None
     flag = "target_known" if predicted else "target_visible"
     keys: tuple[str, ...] = ("h_s", "obstacle_obs", "target_obs", "obstacle_visible", flag)
-    if env_config.search_block > 0:  # beyond the paper: the env's search cue phi_s ends the state
+    if env_config.search_block > 0 or env_config.sweep_cue:  # beyond the paper: the env's search cue phi_s
         keys += ("search_obs",)
     cells = env_config.density_patch**2
     if cells:  # beyond the paper: the local density patch d_0 .. after it
@@ -81,6 +81,7 @@ def make_state_transforms(
         density_cells=cells,
         density_gate=cfg["density_gate"],
         flag_hold=hold,
+        cue_gate="target" if env_config.sweep_cue else "free",
     )
     first = [predictor_fill] if predictor_fill is not None else []
     return Compose(*first, TrajectoryCentering(frame=str(cfg["frame"])), windows, policy_obs)

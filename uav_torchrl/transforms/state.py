@@ -150,9 +150,11 @@ class PolicyObservation(_StatelessTransform):
     target_visible] (Sec 3.1), written to ``out_key``. ``feature_names`` names every column, the
     names a symbolic prior policy may use.
 
-    With a sixth in-key (``search_obs``, the env's ``search_block`` cue; beyond the paper) the state ends
-    with ``phi_s``, set to 0 while the target flag or the obstacle flag is on, so a prior ``... + phi_s``
-    steers by it only in free flight, where the paper's prior outputs 0. With ``density_cells`` > 0 the last
+    With a sixth in-key (``search_obs``, the env's ``search_block`` or ``sweep_cue`` cue; beyond the paper) the
+    state ends with ``phi_s``, set to 0 while the target flag or the obstacle flag is on, so a prior ``... + phi_s``
+    steers by it only in free flight, where the paper's prior outputs 0; with ``cue_gate="target"`` (the sweep
+    cue) only while the target flag is on, so ``phi_g - 10*phi_o + 2*phi_s`` is the coverage planner's steering
+    whenever no target is known. With ``density_cells`` > 0 the last
     in-key is the env's ``density_obs`` (beyond the paper), appended as ``d_0 ..``; a prior that does not name
     them gives them zero weight, so the start policy is unchanged. ``density_gate`` sets them to 0 (a value
     the patch never takes) while the target flag or the obstacle flag is on, as for ``phi_s``: the patch then
@@ -171,6 +173,7 @@ class PolicyObservation(_StatelessTransform):
         density_cells: int = 0,
         density_gate: bool = False,
         flag_hold: int = 0,
+        cue_gate: str = "free",
     ) -> None:
         positive_number("state.history_scale", history_scale)
         positive_number("state.rho_scale", rho_scale)
@@ -178,6 +181,9 @@ class PolicyObservation(_StatelessTransform):
         self.history_scale, self.rho_scale = float(history_scale), float(rho_scale)
         self.density_cells, self.density_gate = int(density_cells), bool(density_gate)
         self.flag_hold = integer_at_least("state.flag_hold", flag_hold, minimum=0)
+        if cue_gate not in ("free", "target"):
+            raise ValueError(f"cue_gate={cue_gate!r}: must be 'free' or 'target'")
+        self.cue_gate = cue_gate
         extra = len(in_keys) - 5 - (self.density_cells > 0) - (self.flag_hold > 0)
         if extra not in (0, 1):
             raise ValueError(
@@ -219,8 +225,9 @@ class PolicyObservation(_StatelessTransform):
         ]
         if self.search or self.density_gate:
             free = (1 - flag) * (1 - parts[3])  # neither the target nor an obstacle in view
-        if self.search:
-            parts.append(next_tensordict.get(self.in_keys[self._at["search"]]).to(obst.dtype) * free)
+        if self.search:  # the sweep cue (cue_gate "target") also speaks beside an obstacle, as the planner's goal does
+            speak = (1 - flag) if self.cue_gate == "target" else free
+            parts.append(next_tensordict.get(self.in_keys[self._at["search"]]).to(obst.dtype) * speak)
         if self.density_cells > 0:
             patch = next_tensordict.get(self.in_keys[self._at["density"]]).to(obst.dtype)
             parts.append(patch * free if self.density_gate else patch)
