@@ -49,6 +49,7 @@ ENV_BAD = {
     "compile_fov": "fast",
     "search_block": -1,
     "search_distance_weight": -0.3,
+    "sweep_cue": "yes",
     "privileged_blocks": -1,
     "density_patch": 16,
     "map_bank": -1,

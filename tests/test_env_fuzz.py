@@ -23,6 +23,7 @@ def configs(draw) -> dict:
     size = draw(st.integers(40, 90))
     fov = draw(st.floats(4.0, 10.0))
     accel = draw(st.booleans())
+    cue = draw(st.sampled_from(["none", "none", "block", "sweep"]))  # the two search cues (beyond the paper)
     return {
         "size": size,
         "fov_radius": fov,
@@ -40,7 +41,8 @@ def configs(draw) -> dict:
         "history_length": draw(st.integers(1, 30)),
         "sigma_g": draw(st.floats(0.0, 0.2)),
         "sigma_o": draw(st.floats(0.0, 0.2)),
-        "search_block": draw(st.sampled_from([0, 0, 10])),
+        "search_block": 10 if cue == "block" else 0,
+        "sweep_cue": cue == "sweep",
     }
 
 
@@ -60,6 +62,9 @@ def check_invariants(env: UAVSearchTrackEnv, nxt) -> None:
     total = terms["search"] + terms["tracking"] + terms["loss"] + terms["collision"]
     torch.testing.assert_close(nxt["reward"], total)
     assert torch.equal(nxt["done"], nxt["terminated"] | nxt["truncated"])
+    if "search_obs" in nxt.keys():  # a bearing relative to the heading
+        cue = nxt["search_obs"]
+        assert torch.isfinite(cue).all() and ((cue >= -torch.pi) & (cue < torch.pi)).all()
 
 
 def test_env_invariants_hold_under_random_configs_and_actions():

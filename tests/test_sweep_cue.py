@@ -1,0 +1,94 @@
+"""The sweep cue (``env.sweep_cue``, beyond the paper, session 16): phi_s = the bearing to the coverage planner's
+current waypoint, so the prior ``phi_g - 10*phi_o + 2*phi_s`` searches as the planner does."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+from conftest import empty_env, flag_inputs
+
+from uav_torchrl.baselines import CoveragePathPlanner, coverage_waypoints
+from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
+from uav_torchrl.transforms import PolicyObservation, make_state_transforms
+
+
+def planner_goal(planner: CoveragePathPlanner, td) -> torch.Tensor:
+    """The bearing the planner steers to after acting on ``td`` (its cursor, not its action)."""
+    return planner.sweep.bearing(planner._wp, td["uav_position"], td["uav_heading"][:, 0])
+
+
+def test_sweep_cue_is_the_bearing_of_the_planners_waypoint_while_the_planner_flies():
+    env = UAVSearchTrackEnv(num_envs=6, seed=3, sweep_cue=True)
+    planner = CoveragePathPlanner(env.config)
+    td = env.reset()
+    # the first waypoint is the nearest one (a straightforward loop over the list)
+    wps = coverage_waypoints(env.config.size, env.config.fov_radius).tolist()
+    for w in range(6):
+        x, y = td["uav_position"][w].tolist()
+        nearest = min(range(len(wps)), key=lambda k: math.hypot(wps[k][0] - x, wps[k][1] - y))
+        assert int(env._state["sweep_wp"][w]) in (nearest, (nearest + 1) % len(wps))  # + 1 if reached at once
+    seen = set()
+    for t in range(300):
+        cue = td["search_obs"][:, 0].clone()
+        td = planner(td)
+        torch.testing.assert_close(cue, planner_goal(planner, td), msg=f"step {t}")
+        seen |= set(planner._wp.tolist())
+        td = env.step(td)["next"]
+        if td["done"].any():
+            break
+    assert t > 100 and len(seen) > 12  # the cursor went round many waypoints
+
+
+def test_prior_with_the_sweep_cue_steers_as_the_planner_while_no_target_is_seen():
+    env = UAVSearchTrackEnv(num_envs=8, seed=5, sweep_cue=True, sigma_g=0.0, sigma_o=0.0)
+    names_state = make_state_transforms(env.config, {"normalise": False})
+    planner = CoveragePathPlanner(env.config)
+    td = env.reset()
+    compared = 0
+    for _ in range(200):
+        state = names_state(td.clone())["policy_observation"]
+        phi_o, phi_g, phi_s, tv = state[:, -6], state[:, -4], state[:, -1], state[:, -2]
+        prior = (phi_g - 10 * phi_o + 2 * phi_s).clamp(-1, 1)
+        td = planner(td)
+        free = tv == 0
+        torch.testing.assert_close(prior[free], td["action"][free, 0])
+        compared += int(free.sum())
+        td = env.step(td)["next"]
+        if td["done"].any():
+            break
+    assert compared > 500
+
+
+def test_the_sweep_cue_is_zeroed_only_while_the_target_is_known():
+    td = flag_inputs(s=torch.full((3, 1), 0.7))  # free flight, obstacle in view, target in view
+    keys = ("h", "o", "g", "ov", "tv", "s")
+    sweep = PolicyObservation(1, in_keys=keys, cue_gate="target")(td.clone())["policy_observation"][:, -1]
+    block = PolicyObservation(1, in_keys=keys)(td.clone())["policy_observation"][:, -1]
+    assert sweep.tolist() == pytest.approx([0.7, 0.7, 0.0])
+    assert block.tolist() == pytest.approx([0.7, 0.0, 0.0])  # the block cue: free flight only
+    with pytest.raises(ValueError, match="cue_gate='both'"):
+        PolicyObservation(1, in_keys=keys, cue_gate="both")
+
+
+def test_sweep_cue_is_off_by_default_and_validated():
+    assert "search_obs" not in empty_env().reset().keys()
+    assert "search_obs" in empty_env(sweep_cue=True).reset().keys()
+    with pytest.raises(ValueError, match=r"^env.sweep_cue=True: is a second search cue"):
+        EnvConfig(sweep_cue=True, search_block=20).validate()
+    with pytest.raises(ValueError, match=r"^env.sweep_cue='yes'"):
+        EnvConfig(sweep_cue="yes").validate()
+
+
+def test_sweep_restarts_with_each_world_after_a_partial_reset():
+    env = UAVSearchTrackEnv(num_envs=2, seed=1, sweep_cue=True, max_steps=30)
+    td = env.reset()
+    for _ in range(29):
+        td["action"] = torch.full((2, 1), 0.2)
+        td = env.step(td)["next"]
+    before = env._state["sweep_wp"].clone()
+    reset = env.reset(td.empty().set("_reset", torch.tensor([[True], [False]])))
+    start_wp, _ = env._sweep.start(reset["uav_position"][:1])
+    assert int(env._state["sweep_wp"][1]) == int(before[1])  # world 1 keeps its cursor
+    assert int(env._state["sweep_wp"][0]) in (int(start_wp[0]), (int(start_wp[0]) + 1) % len(env._sweep.waypoints))
