@@ -92,3 +92,22 @@ def test_sweep_restarts_with_each_world_after_a_partial_reset():
     start_wp, _ = env._sweep.start(reset["uav_position"][:1])
     assert int(env._state["sweep_wp"][1]) == int(before[1])  # world 1 keeps its cursor
     assert int(env._state["sweep_wp"][0]) in (int(start_wp[0]), (int(start_wp[0]) + 1) % len(env._sweep.waypoints))
+
+
+def test_policy_shift_is_measured_from_the_actors_own_start_with_a_cue_prior():
+    import copy
+
+    from test_train import ALGO as TRAIN_ALGO
+
+    from uav_torchrl.algos import TrainedAgent, make_actor, make_critic, make_env
+    from uav_torchrl.algos.diagnostics import held_out_diagnostics
+
+    cfg = EnvConfig(max_steps=60, sweep_cue=True)
+    algo = {**TRAIN_ALGO, "critic_cells": [32, 32], "prior": "phi_g - 10*phi_o + 2*phi_s"}
+    env = make_env(cfg, None, num_envs=1, seed=0)
+    actor, critic = make_actor(algo, env), make_critic(algo, env)
+    agent = TrainedAgent(actor, None)
+    own = held_out_diagnostics(actor, critic, agent, cfg, episodes=3, seed=5, start=copy.deepcopy(actor))
+    paper = held_out_diagnostics(actor, critic, agent, cfg, episodes=3, seed=5)
+    assert own["policy_shift"] == pytest.approx(0.0, abs=1e-6)  # the untrained actor is its start exactly
+    assert paper["policy_shift_free"] > 0.1  # against phi_g - 10 phi_o the sweep term itself would count

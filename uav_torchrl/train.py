@@ -477,6 +477,7 @@ def evaluate_now(run: Run) -> None:
         float(run.algo.gamma),
         num_windows=int(cfg.state.num_windows),
         reward_scale=float(run.algo.get("reward_scale", 1.0)),
+        start=run.start_actor if run.algo.name == "kbddpg" else None,  # KbDDPG: pi0 is its compiled prior
     )
     row.update(diag)
     if logger is not None:

@@ -2,8 +2,9 @@
 
 :func:`held_out_diagnostics` runs the deterministic actor on held-out worlds and reports, on the
 states it visits: the critic's accuracy against the discounted Monte-Carlo return of those episodes
-(correlation and bias; bias > 0 is over-estimation), how far the actor has moved from the prior
-policy pi0 = clip(phi_g - k_p phi_o) (mean |pi - pi0|, overall and in free flight), and the share of
+(correlation and bias; bias > 0 is over-estimation), how far the actor has moved from its start pi0 (the
+actor training began from, KbDDPG: its compiled prior, whatever ``algo.prior`` is; without one the paper's
+clip(phi_g - k_p phi_o)) (mean |pi - pi0|, overall and in free flight), and the share of
 states where the action bound zeroes the actor's gradient. The per-update counterparts (actor
 gradient norm, blocked share, mean Q) are logged by ``uav_torchrl.train.update``.
 """
@@ -122,12 +123,14 @@ def held_out_diagnostics(
     k_p: float = 10.0,
     num_windows: int = 12,
     reward_scale: float = 1.0,
+    start: TensorDictModule | None = None,
 ) -> dict[str, float]:
     """The diagnostics of ``DIAGNOSTIC_FIELDS`` on ``episodes`` held-out worlds seeded ``seed``.
 
     ``actor`` and ``critic`` are the training modules (they hold the current weights). Q is compared
     with the return of the rewards times ``reward_scale`` (what the critic was trained on); the bias
-    is reported back in reward units.
+    is reported back in reward units. ``start``: the actor training began from (pi0 of ``policy_shift``); None
+    reads pi0 = clip(phi_g - k_p phi_o) off the state (the paper's prior, e.g. for a baseline with no prior).
     """
     dev = next(critic.parameters()).device  # the rollout runs there; the records come back to the CPU
     rec = _rollout(agent, env_config, episodes, seed, dev)
@@ -151,7 +154,13 @@ def held_out_diagnostics(
     priv = rec["privileged"][alive].to(dev) if "privileged" in rec else None
     omega_max = float(env_config.omega_max)
     raw0 = prior_raw(obs, num_windows, k_p)
-    correction = (act[..., :1] - raw0.clamp(-omega_max, omega_max)).squeeze(-1)
+    if start is not None:  # the start's own action on the same states (a prior with other terms, e.g. phi_s)
+        with torch.no_grad():
+            td = TensorDict({start.in_keys[0]: obs.to(dev)}, batch_size=obs.shape[:1])
+            pi0 = start(td)["action"][..., :1].cpu()
+    else:
+        pi0 = raw0.clamp(-omega_max, omega_max)
+    correction = (act[..., :1] - pi0).squeeze(-1)
     out["policy_shift"] = float(correction.abs().mean())
     free = rec["free"][alive]
     if free.any():

@@ -66,6 +66,9 @@ def diagnose(
         k_p,
         windows,
         float(cfg["algo"].get("reward_scale", 1.0)),
+        start=make_actor(cfg["algo"], shell)
+        if cfg["algo"].get("name") == "kbddpg"
+        else None,  # a fresh actor: the prior
     )
     scale = float(cfg["algo"].get("reward_scale", 1.0))
     gradient = {
