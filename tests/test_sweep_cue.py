@@ -43,12 +43,12 @@ def test_sweep_cue_is_the_bearing_of_the_planners_waypoint_while_the_planner_fli
 
 def test_prior_with_the_sweep_cue_steers_as_the_planner_while_no_target_is_seen():
     env = UAVSearchTrackEnv(num_envs=8, seed=5, sweep_cue=True, sigma_g=0.0, sigma_o=0.0)
-    names_state = make_state_transforms(env.config, {"normalise": False})
+    state_of = make_state_transforms(env.config, {"normalise": False})
     planner = CoveragePathPlanner(env.config)
     td = env.reset()
     compared = 0
     for _ in range(200):
-        state = names_state(td.clone())["policy_observation"]
+        state = state_of(td.clone())["policy_observation"]
         phi_o, phi_g, phi_s, tv = state[:, -6], state[:, -4], state[:, -1], state[:, -2]
         prior = (phi_g - 10 * phi_o + 2 * phi_s).clamp(-1, 1)
         td = planner(td)
