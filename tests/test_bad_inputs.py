@@ -50,6 +50,7 @@ ENV_BAD = {
     "search_block": -1,
     "search_distance_weight": -0.3,
     "sweep_cue": "yes",
+    "sweep_until": "never",
     "privileged_blocks": -1,
     "density_patch": 16,
     "map_bank": -1,

@@ -23,7 +23,7 @@ def configs(draw) -> dict:
     size = draw(st.integers(40, 90))
     fov = draw(st.floats(4.0, 10.0))
     accel = draw(st.booleans())
-    cue = draw(st.sampled_from(["none", "none", "block", "sweep"]))  # the two search cues (beyond the paper)
+    cue = draw(st.sampled_from(["none", "none", "block", "sweep", "sweep_first"]))  # the search cues (beyond the paper)
     return {
         "size": size,
         "fov_radius": fov,
@@ -42,7 +42,8 @@ def configs(draw) -> dict:
         "sigma_g": draw(st.floats(0.0, 0.2)),
         "sigma_o": draw(st.floats(0.0, 0.2)),
         "search_block": 10 if cue == "block" else 0,
-        "sweep_cue": cue == "sweep",
+        "sweep_cue": cue.startswith("sweep"),
+        "sweep_until": "first_sighting" if cue == "sweep_first" else "always",
     }
 
 

@@ -111,3 +111,30 @@ def test_policy_shift_is_measured_from_the_actors_own_start_with_a_cue_prior():
     paper = held_out_diagnostics(actor, critic, agent, cfg, episodes=3, seed=5)
     assert own["policy_shift"] == pytest.approx(0.0, abs=1e-6)  # the untrained actor is its start exactly
     assert paper["policy_shift_free"] > 0.1  # against phi_g - 10 phi_o the sweep term itself would count
+
+
+def test_sweep_until_first_sighting_silences_the_cue_once_the_target_was_seen():
+    kw = {"num_envs": 6, "seed": 4, "sweep_cue": True, "max_steps": 200, "sigma_g": 0.0}
+    always, first = UAVSearchTrackEnv(**kw), UAVSearchTrackEnv(**kw, sweep_until="first_sighting")
+    ta, tf = always.reset(), first.reset()
+    seen = torch.zeros(6, dtype=torch.bool)
+    checked_before = checked_after = 0
+    for _ in range(199):
+        seen |= tf["target_visible"][:, 0]
+        cue_a, cue_f = ta["search_obs"][:, 0], tf["search_obs"][:, 0]
+        assert torch.equal(cue_f[~seen], cue_a[~seen])  # the same sweep until the first sighting ...
+        assert (cue_f[seen] == 0).all()  # ... and silent from it on, seen again or not
+        checked_before += int((~seen & (cue_a != 0)).sum())
+        checked_after += int((seen & (cue_a != 0) & ~tf["target_visible"][:, 0]).sum())
+        action = torch.sin(torch.arange(6.0)[:, None] + ta["step_count"].float())  # the same actions in both
+        ta["action"], tf["action"] = action, action.clone()
+        ta, tf = always.step(ta)["next"], first.step(tf)["next"]
+    assert checked_before > 100 and checked_after > 20  # both phases were exercised
+
+
+def test_sweep_until_is_validated():
+    assert EnvConfig().sweep_until == "always"
+    with pytest.raises(ValueError, match=r"^env.sweep_until='never': must be one of"):
+        EnvConfig(sweep_cue=True, sweep_until="never").validate()
+    with pytest.raises(ValueError, match=r"^env.sweep_until='first_sighting': needs env.sweep_cue=true"):
+        EnvConfig(sweep_until="first_sighting").validate()

@@ -40,6 +40,7 @@ map_bank: 0              # > 0: draw this many maps (obstacles, occlusions) once
 search_block: 0          # > 0: emit search_obs = bearing phi_s to the least-visited block of this side (cells)
 search_distance_weight: 0.3  # block score: mean density / uniform + this * distance / size
 sweep_cue: false         # beyond the paper (session 16): true = emit search_obs as the bearing phi_s to the coverage planner's current waypoint
+sweep_until: always      # with sweep_cue (session 17): first_sighting = the cue is 0 once the target has been seen this episode
 privileged_blocks: 0      # > 0 (beyond the paper): emit privileged_obs for an asymmetric critic (algo.critic_privileged)
 # beyond the paper (issue 12, session 5): the local information density in the actor's state; 0 = off (the paper)
 density_patch: 0          # K > 0: emit density_obs, Phi * A / (1 + Phi * A) on a K x K body-frame grid; state entries d_0 ..

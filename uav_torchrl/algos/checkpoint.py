@@ -24,6 +24,7 @@ OBSERVED_ENV_KEYS = (
     "search_block",
     "search_distance_weight",
     "sweep_cue",
+    "sweep_until",
     "density_patch",
     "density_patch_span",
     "obstacle_bearing_power",

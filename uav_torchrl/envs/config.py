@@ -12,6 +12,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+#: when the sweep cue (``env.sweep_cue``) stops speaking: never, or once the target has been seen this episode
+SWEEP_UNTIL = ("always", "first_sighting")
+
 
 def _default_target_controls() -> list[list[float]]:
     # (acceleration, heading rate) pairs of the target's Markov chain (Sec 2.2, set L).
@@ -59,6 +62,7 @@ class EnvConfig:
     search_block: int = 0  # > 0: emit search_obs, the bearing to the least-visited block of this side (cells)
     search_distance_weight: float = 0.3  # block score: mean density / uniform + this * distance / M
     sweep_cue: bool = False  # true: emit search_obs, the bearing to the coverage sweep's current waypoint (session 16)
+    sweep_until: str = "always"  # "first_sighting": the sweep cue is 0 once the target has been seen this episode
     # --- beyond the paper (issue 12): what an asymmetric critic sees and the actor does not -------------
     privileged_blocks: int = 0  # > 0: emit privileged_obs (B x B block means of Phi, true target offset, pose, time)
     # --- beyond the paper (issue 12, session 5): the local information density in the actor's state -----
@@ -194,6 +198,10 @@ class EnvConfig:
             bad("sweep_cue", "must be true or false")
         if self.sweep_cue and self.search_block > 0:
             bad("sweep_cue", f"is a second search cue: set env.search_block={self.search_block} to 0 or this to false")
+        if self.sweep_until not in SWEEP_UNTIL:
+            bad("sweep_until", f"must be one of {SWEEP_UNTIL}")
+        if self.sweep_until != "always" and not self.sweep_cue:
+            bad("sweep_until", "needs env.sweep_cue=true (it says when the sweep cue stops)")
         if not 0 <= number("privileged_blocks", integer=True) <= min(16, self.size):
             bad("privileged_blocks", f"must lie in [0, {min(16, self.size)}] (0: off)")
         if not 0 <= number("density_patch", integer=True) <= 15:

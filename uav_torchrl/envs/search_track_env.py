@@ -560,7 +560,10 @@ class UAVSearchTrackEnv(EnvBase):
         if self.config.search_block > 0:
             td.set("search_obs", self._search_bearing(st["uav_pos"], st["uav_theta"]))
         if self._sweep is not None:
-            td.set("search_obs", self._sweep.bearing(st["sweep_wp"], st["uav_pos"], st["uav_theta"])[:, None])
+            cue = self._sweep.bearing(st["sweep_wp"], st["uav_pos"], st["uav_theta"])[:, None]
+            if self.config.sweep_until == "first_sighting":  # silent once the target was seen this episode
+                cue = cue * (st["unseen"] >= self._never_seen)[:, None].to(cue.dtype)
+            td.set("search_obs", cue)
         if self.config.density_patch > 0:
             td.set("density_obs", self._density_patch(st["uav_pos"], st["uav_theta"]))
         if self._priv_pool is not None:
