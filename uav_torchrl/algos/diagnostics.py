@@ -129,8 +129,9 @@ def held_out_diagnostics(
 
     ``actor`` and ``critic`` are the training modules (they hold the current weights). Q is compared
     with the return of the rewards times ``reward_scale`` (what the critic was trained on); the bias
-    is reported back in reward units. ``start``: the actor training began from (pi0 of ``policy_shift``); None
-    reads pi0 = clip(phi_g - k_p phi_o) off the state (the paper's prior, e.g. for a baseline with no prior).
+    is reported back in reward units. ``start``: the actor training began from (pi0 of ``policy_shift`` and of
+    ``prior_saturated_share``); None reads pi0 = clip(phi_g - k_p phi_o) off the state (the paper's prior, e.g. for
+    a baseline with no prior).
     """
     dev = next(critic.parameters()).device  # the rollout runs there; the records come back to the CPU
     rec = _rollout(agent, env_config, episodes, seed, dev)
@@ -167,6 +168,10 @@ def held_out_diagnostics(
         out["policy_shift_free"] = float(correction[free].abs().mean())
         out["correction_mean_free"] = float(correction[free].mean())
         out["correction_compass_r"] = compass_r(correction[free], rec["heading"][alive][free])
+    start_bound = None if start is None else next((m for m in start.modules() if isinstance(m, ActionBound)), None)
+    if start_bound is not None:  # the start's own raw output (a prior with a cue term saturates where it steers)
+        with torch.no_grad():
+            raw0 = start_bound.raw(obs.to(dev))[..., :1].cpu()
     out["prior_saturated_share"] = float((raw0.abs() > omega_max).float().mean())
     out["critic_dead_units"] = dead_unit_share(critic, obs.to(dev), act.to(dev), priv)
     bound = next((m for m in actor.modules() if isinstance(m, ActionBound)), None)
