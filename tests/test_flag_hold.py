@@ -68,6 +68,7 @@ def test_hold_prior_gates_a_trained_checkpoint_at_evaluation(tmp_path):
     from conftest import run_module
 
     from uav_torchrl.algos import agent_from_checkpoint
+    from uav_torchrl.algos.checkpoint import agent_from_state
     from uav_torchrl.evaluate import evaluate_policy
 
     short = ["episodes=1", "env.max_steps=40", "warmup_frames=16", "final_eval_episodes=0", "eval_every=0"]
@@ -80,6 +81,11 @@ def test_hold_prior_gates_a_trained_checkpoint_at_evaluation(tmp_path):
     assert agent.state_config["flag_hold"] == 5
     (bound,) = [m for m in agent.actor.modules() if isinstance(m, ActionBound)]
     assert bound.start is not None and bound.gate_columns == (29,)  # the target flag column
+    state = torch.load(ck, weights_only=False)
+    state["config"]["algo"]["correction_gate"] = "target_or_obstacle"  # as if trained with both gates
+    both = agent_from_state(state, ck, EnvConfig(max_steps=60), hold_prior=5)
+    (both_bound,) = [m for m in both.actor.modules() if isinstance(m, ActionBound)]
+    assert set(both_bound.gate_columns) == {28, 29}  # the obstacle gate is kept beside the target one
     summary, _ = evaluate_policy("checkpoint", EnvConfig(max_steps=60), 2, suite_seed=3, agent=agent)
     assert summary["tracking_steps"]["n"] == 2
     with pytest.raises(ValueError, match=r"^hold_prior=5: needs a kbddpg checkpoint"):

@@ -141,7 +141,9 @@ def agent_from_checkpoint(path: str, env_config: EnvConfig, hold_prior: int = 0)
 
     ``hold_prior`` = K > 0 (beyond the paper; KbDDPG only) flies the prior instead of the trained actor while the
     target is known and for K steps after it was last seen: ``algo.correction_gate=target state.flag_hold=K``
-    applied to the trained weights at evaluation time (docs/learning.md, fourth round)."""
+    applied to the trained weights at evaluation time (docs/learning.md, fourth round); an agent trained with
+    ``correction_gate=target_or_obstacle`` keeps its obstacle gate. K >= max_steps holds the prior from the first
+    sighting to the episode's end."""
     return agent_from_state(load_checkpoint(path, None, key="checkpoint"), path, env_config, hold_prior)
 
 
@@ -158,7 +160,9 @@ def agent_from_state(state: Mapping[str, Any], path: str, env_config: EnvConfig,
         name = cfg["algo"].get("name")
         if name != "kbddpg":
             raise ValueError(f"hold_prior={hold_prior}: needs a kbddpg checkpoint (a prior to hold), got {name!r}")
-        cfg["algo"] = {**cfg["algo"], "correction_gate": "target"}
+        # the target gate, kept with the obstacle one where the agent was trained with both
+        both = cfg["algo"].get("correction_gate") == "target_or_obstacle"
+        cfg["algo"] = {**cfg["algo"], "correction_gate": "target_or_obstacle" if both else "target"}
         cfg["state"] = {**cfg["state"], "flag_hold": int(hold_prior)}
     trained_env = EnvConfig.from_any(cfg["env"])  # fills keys added after the checkpoint was written
     observed = {k: getattr(trained_env, k) for k in OBSERVED_ENV_KEYS}
