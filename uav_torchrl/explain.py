@@ -30,7 +30,7 @@ from torch import nn
 from uav_torchrl.algos import agent_from_checkpoint
 from uav_torchrl.algos.checkpoint import TrainedAgent
 from uav_torchrl.algos.diagnostics import _rollout, prior_action
-from uav_torchrl.algos.factory import OBS, ActionBound
+from uav_torchrl.algos.factory import OBS, ActionBound, action_bound_of
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.files import atomic_write, pyplot, save_figure, write_json
 from uav_torchrl.models import LeanKAN
@@ -47,7 +47,7 @@ ZERO_STD = 1e-6  # an edge whose output varies less than this on the states is t
 
 def _kan_of(agent: TrainedAgent, checkpoint: str):
     """(the ActionBound, a pykan copy of its KAN) of a KAN actor; one ValueError naming ``checkpoint`` otherwise."""
-    bound = next((m for m in agent.actor.modules() if isinstance(m, ActionBound)), None)
+    bound = action_bound_of(agent.actor)
     if bound is None:
         raise ValueError(f"checkpoint={checkpoint!r}: explain reads KAN actors (kbddpg, kan_ddpg), not an MLP actor")
     net = bound.net

@@ -20,7 +20,7 @@ from tensordict.nn import TensorDictModule
 from torch import nn
 
 from uav_torchrl.algos.checkpoint import TrainedAgent
-from uav_torchrl.algos.factory import OBS, PRIVILEGED, ActionBound, blocked_mask
+from uav_torchrl.algos.factory import OBS, PRIVILEGED, action_bound_of, blocked_mask
 from uav_torchrl.baselines.prior import _PriorHeadingRate
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.transforms import feature_names_for, state_feature_names
@@ -168,13 +168,13 @@ def held_out_diagnostics(
         out["policy_shift_free"] = float(correction[free].abs().mean())
         out["correction_mean_free"] = float(correction[free].mean())
         out["correction_compass_r"] = compass_r(correction[free], rec["heading"][alive][free])
-    start_bound = None if start is None else next((m for m in start.modules() if isinstance(m, ActionBound)), None)
+    start_bound = action_bound_of(start)
     if start_bound is not None:  # the start's own raw output (a prior with a cue term saturates where it steers)
         with torch.no_grad():
             raw0 = start_bound.raw(obs.to(dev))[..., :1].cpu()
     out["prior_saturated_share"] = float((raw0.abs() > omega_max).float().mean())
     out["critic_dead_units"] = dead_unit_share(critic, obs.to(dev), act.to(dev), priv)
-    bound = next((m for m in actor.modules() if isinstance(m, ActionBound)), None)
+    bound = action_bound_of(actor)
     if bound is not None:  # where the actor's gradient dQ/da * da/draw is zeroed by the bound
         obs = obs.to(dev)
         with torch.no_grad():

@@ -306,6 +306,11 @@ def critic_privileged(algo: Mapping[str, Any]) -> bool:
     return bool(algo.get("critic_privileged", False))
 
 
+def action_bound_of(actor: nn.Module | None) -> ActionBound | None:
+    """The :class:`ActionBound` inside an actor (its KAN or MLP and gate), or None (no actor, or a tanh head)."""
+    return None if actor is None else next((m for m in actor.modules() if isinstance(m, ActionBound)), None)
+
+
 def bound_stats(actor: nn.Module) -> dict[str, float] | None:
     """The action bound's statistics dict of an actor (``blocked``: share of the last batch whose
     actor gradient the bound zeroed), or None if it has no bound."""
