@@ -154,7 +154,12 @@ def held_out_diagnostics(
     obs, act = rec["obs"][alive], rec["action"][alive]
     priv = rec["privileged"][alive].to(dev) if "privileged" in rec else None
     omega_max = float(env_config.omega_max)
-    raw0 = prior_raw(obs, num_windows, k_p)
+    start_bound = action_bound_of(start)
+    if start_bound is not None:  # the start's own raw output (a prior with a cue term saturates where it steers)
+        with torch.no_grad():
+            raw0 = start_bound.raw(obs.to(dev))[..., :1].cpu()
+    else:
+        raw0 = prior_raw(obs, num_windows, k_p)
     if start is not None:  # the start's own action on the same states (a prior with other terms, e.g. phi_s)
         with torch.no_grad():
             td = TensorDict({start.in_keys[0]: obs.to(dev)}, batch_size=obs.shape[:1])
@@ -168,10 +173,6 @@ def held_out_diagnostics(
         out["policy_shift_free"] = float(correction[free].abs().mean())
         out["correction_mean_free"] = float(correction[free].mean())
         out["correction_compass_r"] = compass_r(correction[free], rec["heading"][alive][free])
-    start_bound = action_bound_of(start)
-    if start_bound is not None:  # the start's own raw output (a prior with a cue term saturates where it steers)
-        with torch.no_grad():
-            raw0 = start_bound.raw(obs.to(dev))[..., :1].cpu()
     out["prior_saturated_share"] = float((raw0.abs() > omega_max).float().mean())
     out["critic_dead_units"] = dead_unit_share(critic, obs.to(dev), act.to(dev), priv)
     bound = action_bound_of(actor)
