@@ -1,7 +1,7 @@
 # Table 2 and Figure 5: python -m uav_torchrl.experiments.prediction [profile=full]
 defaults:
-  - env: default
-  - predict: default
+  - env: paper              # the paper's environment and GP: Table 2 / Figure 5 do not depend on the trained agent
+  - predict: paper
   - _self_
 profile: quick          # quick (CI, ~1 min) | full (the paper's sample sizes)
 profiles:

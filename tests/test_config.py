@@ -14,8 +14,28 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_yaml_matches_dataclass_defaults():
-    from_yaml = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "env" / "default.yaml"))
+    from_yaml = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "env" / "paper.yaml"))
     assert from_yaml == dataclasses.asdict(EnvConfig())
+
+
+def test_default_env_and_predictor_are_the_paper_s_plus_the_study_keys():
+    """conf/env/default.yaml = env=paper + the density patch and the weighted bearing; conf/predict/default.yaml =
+    predict=paper + the constant-velocity fallback, as Hydra composes them and as the experiments load them."""
+    from hydra import compose, initialize_config_dir
+
+    from uav_torchrl.experiments.common import group_config
+
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        default = compose(config_name="train")
+        paper = compose(config_name="train", overrides=["env=paper", "predict=paper"])
+    env, env_paper = OmegaConf.to_container(default.env), OmegaConf.to_container(paper.env)
+    assert env_paper == dataclasses.asdict(EnvConfig())
+    assert {k: v for k, v in env.items() if env_paper[k] != v} == {"density_patch": 5, "obstacle_bearing_power": 2.0}
+    pred, pred_paper = OmegaConf.to_container(default.predict), OmegaConf.to_container(paper.predict)
+    assert {k: v for k, v in pred.items() if pred_paper[k] != v} == {"fallback_steps": 20}
+    assert pred_paper["fallback_steps"] == 0
+    for group, name, composed in (("env", "default", env), ("env", "paper", env_paper), ("predict", "default", pred)):
+        assert OmegaConf.to_container(group_config(group, name)) == composed
 
 
 def test_table1_defaults():
@@ -227,6 +247,36 @@ def test_bad_experiment_keys_are_named(name, key, value):
         validate_experiment(_compose(name, **{key: value}))
 
 
+#: the defaults of sessions 2-17, on which every earlier command (the presets' included) was written and measured
+V1 = ["env=paper", "predict=paper", "algo=kbddpg_v1"]
+
+
+def test_the_default_is_the_session_13_arm():
+    """The default training config (session 18 on) composes exactly to the eleventh round's arm on the old
+    defaults: its measured numbers (docs/learning.md) are the default's."""
+    from hydra import compose, initialize_config_dir
+
+    arm = [*V1, "+preset=density_fallback_bearing", "algo.prior_weight=0.3", "algo.correction_gate=target_or_obstacle"]
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        default, old = compose(config_name="train"), compose(config_name="train", overrides=arm)
+        v1 = compose(config_name="train", overrides=V1)
+    assert OmegaConf.to_container(default) == OmegaConf.to_container(old)
+    assert (v1.algo.gamma, v1.algo.prior_weight, v1.algo.correction_gate, v1.env.density_patch) == (0.99, 1, "none", 0)
+    new = (default.algo.gamma, default.algo.prior_weight, default.algo.correction_gate)
+    assert new == (0.9, 0.3, "target_or_obstacle")
+
+
+@pytest.mark.parametrize("algo", ["ddpg", "ddpgfd", "kan_ddpg"])
+def test_baselines_share_the_default_s_generic_changes(algo):
+    """The baselines train in the same env / predictor with the same discount as the default KbDDPG (issue 12)."""
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        kb, other = compose(config_name="train"), compose(config_name="train", overrides=[f"algo={algo}"])
+    assert other.env == kb.env and other.predict == kb.predict
+    assert (other.algo.gamma, other.algo.reward_scale, other.algo.critic_activation) == (0.9, 0.05, "relu")
+
+
 def test_density_search_preset_sets_its_two_keys_over_the_defaults():
     from hydra import compose, initialize_config_dir
 
@@ -234,9 +284,9 @@ def test_density_search_preset_sets_its_two_keys_over_the_defaults():
 
     conf = Path(__file__).resolve().parent.parent / "conf"
     with initialize_config_dir(config_dir=str(conf), version_base=None):
-        plain = compose(config_name="train")
-        preset = compose(config_name="train", overrides=["+preset=density_search"])
-        paper = compose(config_name="train", overrides=["+preset=density_search", "algo=kbddpg_paper"])
+        plain = compose(config_name="train", overrides=V1)
+        preset = compose(config_name="train", overrides=[*V1, "+preset=density_search"])
+        paper = compose(config_name="train", overrides=[*V1, "+preset=density_search", "algo=kbddpg_paper"])
     assert (plain.env.density_patch, plain.algo.gamma) == (0, 0.99)
     assert (preset.env.density_patch, preset.algo.gamma) == (5, 0.9)
     assert paper.algo.gamma == 0.9 and paper.algo.name == "kbddpg"  # the preset applies over any algo
@@ -245,7 +295,7 @@ def test_density_search_preset_sets_its_two_keys_over_the_defaults():
     assert rest == {k: v for k, v in OmegaConf.to_container(plain).items() if k not in ("env", "algo")}
 
 
-PRESETS = {  # conf/preset: each sets exactly these keys over the defaults
+PRESETS = {  # conf/preset: each sets exactly these keys over the defaults they were written on (V1)
     "density_fallback": {"env.density_patch": 5, "algo.gamma": 0.9, "predict.fallback_steps": 20},
     "density_fallback_bearing": {
         "env.density_patch": 5,
@@ -264,8 +314,8 @@ def test_fallback_presets_set_exactly_their_keys_over_the_defaults(name):
 
     conf = Path(__file__).resolve().parent.parent / "conf"
     with initialize_config_dir(config_dir=str(conf), version_base=None):
-        plain = compose(config_name="train")
-        preset = compose(config_name="train", overrides=[f"+preset={name}"])
+        plain = compose(config_name="train", overrides=V1)
+        preset = compose(config_name="train", overrides=[*V1, f"+preset={name}"])
     validate(preset)
     a, b = OmegaConf.to_container(plain), OmegaConf.to_container(preset)
     for dotted, value in PRESETS[name].items():

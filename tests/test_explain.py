@@ -48,6 +48,7 @@ def test_gated_actor_survives_its_checkpoint_and_explains_with_its_gate(tmp_path
 
     (tmp_path / "run").mkdir()
     train = ["algo=kbddpg", "algo.correction_gate=target", "algo.actor_delay_frames=0", "batch_size=16"]
+    train += ["env=paper", "predict=paper"]  # the paper's 30-column state, whose flag columns the test sets
     short = ["episodes=1", "env.max_steps=40", "warmup_frames=16", "final_eval_episodes=0", "eval_every=0"]
     assert run_module("uav_torchrl.train", *train, *short, cwd=tmp_path / "run").returncode == 0
     ckpt = str(tmp_path / "run" / "checkpoint.pt")

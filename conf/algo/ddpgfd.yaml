@@ -4,7 +4,7 @@ actor_cells: [256, 256]
 lr_actor: 5.0e-4
 lr_critic: 2.0e-3
 betas: [0.9, 0.999]
-gamma: 0.99
+gamma: 0.9                  # generic change of the issue 12 study (session 5), as for KbDDPG (Table 1: 0.99)
 tau: 0.005
 critic_cells: [512, 512]
 sigma_init: 0.3

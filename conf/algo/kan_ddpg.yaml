@@ -6,7 +6,7 @@ kan_impl: lean              # lean (vectorised LeanKAN) | pykan (pykan's MultKAN
 lr_actor: 5.0e-4            # Table 1 l_a
 lr_critic: 2.0e-3           # Table 1 l_c
 betas: [0.9, 0.999]         # Table 1 Adam beta
-gamma: 0.99                 # Table 1
+gamma: 0.9                  # generic change of the issue 12 study (session 5), as for KbDDPG (Table 1: 0.99)
 tau: 0.005                  # Table 1 soft update
 critic_cells: [512, 512]    # Sec 4.1: 512 hidden units
 sigma_init: 0.3             # Gaussian exploration noise, annealed

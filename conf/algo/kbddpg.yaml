@@ -1,5 +1,6 @@
 # KbDDPG (Sec 3.5): KAN actor with the prior policy compiled in, extended by 2 trainable nodes.
-# Defaults chosen by the issue 12 study (docs/learning.md); the paper-literal set-up: algo=kbddpg_paper state=paper.
+# Defaults chosen by the issue 12 study (docs/learning.md), trained in the default env and predictor (conf/env/default.yaml,
+# conf/predict/default.yaml). The paper-literal set-up: algo=kbddpg_paper state=paper env=paper predict=paper.
 name: kbddpg
 prior: "phi_g - 10*phi_o"   # Sec 4.1 prior over policy_observation entries (k_p = 10)
 extra_nodes: 2              # Sec 4.1: KAN nodes added after embedding the prior
@@ -7,7 +8,7 @@ kan_impl: lean              # lean (vectorised LeanKAN) | pykan (pykan's MultKAN
 lr_actor: 5.0e-4            # Table 1 l_a
 lr_critic: 2.0e-3           # Table 1 l_c
 betas: [0.9, 0.999]         # Table 1 Adam beta
-gamma: 0.99                 # Table 1
+gamma: 0.9                  # issue 12 study (session 5): the critic sees the search reward's slope at 0.9 (Table 1: 0.99)
 tau: 0.005                  # Table 1 soft update
 critic_cells: [512, 512]    # Sec 4.1: 512 hidden units
 sigma_init: 0.3             # Gaussian exploration noise, annealed
@@ -20,11 +21,11 @@ critic_activation: relu      # relu critic (issue 12 study; paper-literal: tanh,
 critic_layer_norm: false     # LayerNorm after each critic hidden layer
 critic_privileged: false     # beyond the paper: the critic also reads privileged_obs (needs env.privileged_blocks > 0); the actor never does
 action_bound: clamp          # clamp: zero actor gradient outside [-omega_max, omega_max] | inward: passes it where it points back in
-correction_gate: none         # beyond the paper: target (or target_or_obstacle) = the actor outputs the prior exactly while that flag is on; KbDDPG only
+correction_gate: target_or_obstacle  # issue 12 study (session 13, beyond the paper): the actor outputs the prior exactly while the target or an obstacle is in view (none | target | target_or_obstacle); KbDDPG only
 avoid_first_range: 0          # beyond the paper (needs correction_gate): where the gate holds the prior and an obstacle is closer than this (cells), the prior reads phi_g = 0
 loss: ddpg                   # ddpg (the paper: TorchRL DDPGLoss) | td3 (TorchRL TD3Loss: two critics, smoothed target; beyond the paper)
 policy_delay: 1              # actor step every this many critic steps (TD3 uses 2)
 n_step: 1                    # critic TD target over n steps (paper: 1-step DDPG); >1: uav_torchrl.algos.nstep, correct at collisions
 policy_noise: 0.2            # td3 only: target policy smoothing noise (rad/step) ...
 noise_clip: 0.5              # ... clipped at this
-prior_weight: 1.0            # issue 12 study: actor loss -Q/mean|Q| + 1.0 (pi - pi0)^2 keeps the actor near the prior (paper: 0)
+prior_weight: 0.3            # issue 12 study (session 13): actor loss -Q/mean|Q| + 0.3 (pi - pi0)^2 keeps the actor near the prior (paper: 0)

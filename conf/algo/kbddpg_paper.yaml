@@ -1,5 +1,5 @@
 # KbDDPG as the paper states it (Sec 3.5, Table 1), kept runnable beside the improved default
-# (conf/algo/kbddpg.yaml): python -m uav_torchrl.train algo=kbddpg_paper state=paper. The 5,000-frame actor
+# (conf/algo/kbddpg.yaml): python -m uav_torchrl.train algo=kbddpg_paper state=paper env=paper predict=paper. The 5,000-frame actor
 # delay is not in the paper; it was our default before issue 12 and stays here so earlier numbers reproduce.
 name: kbddpg
 prior: "phi_g - 10*phi_o"   # Sec 4.1 prior over policy_observation entries (k_p = 10)

@@ -1,7 +1,7 @@
 # @package _global_
 # Figure 9: python -m uav_torchrl.experiments.fig9_targets [profile=full]
 defaults:
-  - /env: default
+  - /env: paper             # the paper's environment: this figure does not depend on a trained agent
   - _self_
 profile: quick
 profiles:

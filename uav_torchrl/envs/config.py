@@ -1,7 +1,8 @@
-"""Environment configuration: one dataclass whose fields are the keys of ``conf/env/default.yaml``.
+"""Environment configuration: one dataclass whose fields are the keys of ``conf/env/paper.yaml``.
 
 Defaults are Table 1 of Feng et al. (2025) where the paper gives a value; the rest are our documented
-choices (see the comments in ``conf/env/default.yaml``, which a test keeps identical to these defaults).
+choices (see the comments in ``conf/env/paper.yaml``, which a test keeps identical to these defaults). The
+Hydra default environment, ``conf/env/default.yaml``, is that plus two keys of the issue 12 study.
 """
 
 from __future__ import annotations

@@ -38,6 +38,18 @@ def profile(cfg: DictConfig) -> DictConfig:
     return cfg.profiles[cfg.profile]
 
 
+def group_config(group: str, name: str) -> DictConfig:
+    """``conf/<group>/<name>.yaml`` as Hydra composes it, for the one form our group configs use: a ``defaults``
+    list of other options of the same group (then ``_self_``), merged in order (conf/env/default.yaml is
+    conf/env/paper.yaml plus two keys)."""
+    cfg = OmegaConf.load(CONF / group / f"{name}.yaml")
+    parents = [str(p) for p in cfg.pop("defaults", [])]
+    if parents and parents[-1] != "_self_" or parents.count("_self_") > 1:
+        raise ValueError(f"conf/{group}/{name}.yaml: its defaults list must end with _self_ (got {parents})")
+    bases = [group_config(group, p) for p in parents if p != "_self_"]
+    return OmegaConf.merge(*bases, cfg) if bases else cfg
+
+
 def train_config(algo: str, env: Mapping[str, Any] | DictConfig, **overrides: Any) -> DictConfig:
     """The training config ``python -m uav_torchrl.train algo=<algo>`` composes (conf/train.yaml and its
     default groups), with ``env`` replaced and dotted ``overrides`` applied (for in-process training)."""
@@ -48,9 +60,9 @@ def train_config(algo: str, env: Mapping[str, Any] | DictConfig, **overrides: An
     for key in ("defaults", "hydra"):
         cfg.pop(key)
     cfg.env = OmegaConf.create(OmegaConf.to_container(env, resolve=True) if isinstance(env, DictConfig) else env)
-    cfg.state = OmegaConf.load(CONF / "state" / "default.yaml")
-    cfg.algo = OmegaConf.load(CONF / "algo" / f"{algo}.yaml")
-    cfg.predict = OmegaConf.load(CONF / "predict" / "default.yaml")
+    cfg.state = group_config("state", "default")
+    cfg.algo = group_config("algo", algo)
+    cfg.predict = group_config("predict", "default")
     for key, val in overrides.items():
         OmegaConf.update(cfg, key, val)
     return cfg

@@ -10,7 +10,7 @@ from .data import AccelerationDataset
 from .fill import TargetPredictorFill
 from .gp import GPAccelerationPredictor
 
-#: the keys of ``conf/predict/default.yaml``
+#: the keys of ``conf/predict/paper.yaml`` (``default.yaml`` composes to the same keys)
 PREDICT_KEYS = (
     "w",
     "m",
