@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from pathlib import Path
 
 import pytest
@@ -21,13 +22,9 @@ def test_yaml_matches_dataclass_defaults():
 def test_default_env_and_predictor_are_the_paper_s_plus_the_study_keys():
     """conf/env/default.yaml = env=paper + the density patch and the weighted bearing; conf/predict/default.yaml =
     predict=paper + the constant-velocity fallback, as Hydra composes them and as the experiments load them."""
-    from hydra import compose, initialize_config_dir
-
     from uav_torchrl.experiments.common import group_config
 
-    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
-        default = compose(config_name="train")
-        paper = compose(config_name="train", overrides=["env=paper", "predict=paper"])
+    default, paper = _compose("train"), _compose("train", ["env=paper", "predict=paper"])
     env, env_paper = OmegaConf.to_container(default.env), OmegaConf.to_container(paper.env)
     assert env_paper == dataclasses.asdict(EnvConfig())
     assert {k: v for k, v in env.items() if env_paper[k] != v} == {"density_patch": 5, "obstacle_bearing_power": 2.0}
@@ -163,12 +160,12 @@ def test_bad_algo_values_are_named(key, value):
         validate_algo({**base, "prior": "phi_g", "extra_nodes": 2, "kan_impl": "lean", key: value})
 
 
-def _compose(name: str, **over):
+def _compose(name: str, overrides: Sequence[str] = (), **over):
+    """conf/<name>.yaml as Hydra composes it with command-line ``overrides``, then the dotted values ``over`` set."""
     from hydra import compose, initialize_config_dir
 
-    conf = Path(__file__).resolve().parent.parent / "conf"
-    with initialize_config_dir(config_dir=str(conf), version_base=None):
-        cfg = compose(config_name=name)
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        cfg = compose(config_name=name, overrides=list(overrides))
     for k, v in over.items():
         OmegaConf.update(cfg, k, v, force_add=True)
     return cfg
@@ -254,12 +251,8 @@ V1 = ["env=paper", "predict=paper", "algo=kbddpg_v1"]
 def test_the_default_is_the_session_13_arm():
     """The default training config (session 18 on) composes exactly to the eleventh round's arm on the old
     defaults: its measured numbers (docs/learning.md) are the default's."""
-    from hydra import compose, initialize_config_dir
-
     arm = [*V1, "+preset=density_fallback_bearing", "algo.prior_weight=0.3", "algo.correction_gate=target_or_obstacle"]
-    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
-        default, old = compose(config_name="train"), compose(config_name="train", overrides=arm)
-        v1 = compose(config_name="train", overrides=V1)
+    default, old, v1 = _compose("train"), _compose("train", arm), _compose("train", V1)
     assert OmegaConf.to_container(default) == OmegaConf.to_container(old)
     assert (v1.algo.gamma, v1.algo.prior_weight, v1.algo.correction_gate, v1.env.density_patch) == (0.99, 1, "none", 0)
     new = (default.algo.gamma, default.algo.prior_weight, default.algo.correction_gate)
@@ -269,24 +262,16 @@ def test_the_default_is_the_session_13_arm():
 @pytest.mark.parametrize("algo", ["ddpg", "ddpgfd", "kan_ddpg"])
 def test_baselines_share_the_default_s_generic_changes(algo):
     """The baselines train in the same env / predictor with the same discount as the default KbDDPG (issue 12)."""
-    from hydra import compose, initialize_config_dir
-
-    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
-        kb, other = compose(config_name="train"), compose(config_name="train", overrides=[f"algo={algo}"])
+    kb, other = _compose("train"), _compose("train", [f"algo={algo}"])
     assert other.env == kb.env and other.predict == kb.predict
     assert (other.algo.gamma, other.algo.reward_scale, other.algo.critic_activation) == (0.9, 0.05, "relu")
 
 
 def test_density_search_preset_sets_its_two_keys_over_the_defaults():
-    from hydra import compose, initialize_config_dir
-
     from uav_torchrl.train import validate
 
-    conf = Path(__file__).resolve().parent.parent / "conf"
-    with initialize_config_dir(config_dir=str(conf), version_base=None):
-        plain = compose(config_name="train", overrides=V1)
-        preset = compose(config_name="train", overrides=[*V1, "+preset=density_search"])
-        paper = compose(config_name="train", overrides=[*V1, "+preset=density_search", "algo=kbddpg_paper"])
+    plain, preset = _compose("train", V1), _compose("train", [*V1, "+preset=density_search"])
+    paper = _compose("train", [*V1, "+preset=density_search", "algo=kbddpg_paper"])
     assert (plain.env.density_patch, plain.algo.gamma) == (0, 0.99)
     assert (preset.env.density_patch, preset.algo.gamma) == (5, 0.9)
     assert paper.algo.gamma == 0.9 and paper.algo.name == "kbddpg"  # the preset applies over any algo
@@ -308,14 +293,9 @@ PRESETS = {  # conf/preset: each sets exactly these keys over the defaults they 
 
 @pytest.mark.parametrize("name", sorted(PRESETS))
 def test_fallback_presets_set_exactly_their_keys_over_the_defaults(name):
-    from hydra import compose, initialize_config_dir
-
     from uav_torchrl.train import validate
 
-    conf = Path(__file__).resolve().parent.parent / "conf"
-    with initialize_config_dir(config_dir=str(conf), version_base=None):
-        plain = compose(config_name="train", overrides=V1)
-        preset = compose(config_name="train", overrides=[*V1, f"+preset={name}"])
+    plain, preset = _compose("train", V1), _compose("train", [*V1, f"+preset={name}"])
     validate(preset)
     a, b = OmegaConf.to_container(plain), OmegaConf.to_container(preset)
     for dotted, value in PRESETS[name].items():
