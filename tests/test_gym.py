@@ -25,6 +25,20 @@ def test_make_and_check_env():
     assert env.render().shape == (500, 500, 3)
 
 
+def test_actor_inputs_beyond_the_paper_are_observed():
+    """The default training env's density patch (and a search cue) reach a Gymnasium agent too."""
+    env = gym.make("UAVSearchTrack-v0", density_patch=5, obstacle_bearing_power=2.0, sweep_cue=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+    obs, _ = env.reset(seed=1)
+    assert set(obs) == {"observation", "uav_history", "search_obs", "density_obs"}
+    assert obs["density_obs"].shape == (25,) and env.observation_space.contains(obs)
+    td = env.unwrapped._td
+    assert np.array_equal(obs["density_obs"], td["density_obs"][0].numpy())
+    assert set(gym.make("UAVSearchTrack-v0").reset(seed=1)[0]) == {"observation", "uav_history"}
+
+
 def test_config_keys_pass_through_and_are_validated():
     env = gym.make("UAVSearchTrack-v0", size=60, num_obstacles=1, max_steps=5)
     env.reset(seed=0)

@@ -20,7 +20,9 @@ ENV_ID = "UAVSearchTrack-v0"
 
 
 class UAVSearchTrackGym(gym.Env):
-    """One world; observations are a dict of ``observation`` (6,) and ``uav_history`` (H, 2).
+    """One world; observations are a dict of ``observation`` (6,) and ``uav_history`` (H, 2), plus the actor
+    inputs beyond the paper that the config switches on: ``search_obs`` (1,) (``search_block`` or ``sweep_cue``)
+    and ``density_obs`` (K^2,) (``density_patch`` K).
 
     Keyword arguments are ``EnvConfig`` keys, plus ``frameskip`` (action repeats per step, as TorchRL's
     ``GymEnv(frame_skip=...)`` passes it). ``info`` carries the ground truth (positions, entropy,
@@ -42,21 +44,21 @@ class UAVSearchTrackGym(gym.Env):
         rho_hi = cfg.fov_radius + 20 * max(cfg.sigma_g, cfg.sigma_o) + 1.0
         low = np.array([0.0, -np.pi, 0.0, -np.pi, 0.0, 0.0], np.float32)
         high = np.array([rho_hi, np.pi, rho_hi, np.pi, 1.0, 1.0], np.float32)
-        self.observation_space = spaces.Dict(
-            {
-                "observation": spaces.Box(low, high, dtype=np.float32),
-                "uav_history": spaces.Box(-cfg.pad, span, shape=(cfg.history_length, 2), dtype=np.float32),
-            }
-        )
+        boxes = {
+            "observation": spaces.Box(low, high, dtype=np.float32),
+            "uav_history": spaces.Box(-cfg.pad, span, shape=(cfg.history_length, 2), dtype=np.float32),
+        }
+        if "search_obs" in self._env.observation_spec.keys():  # a bearing relative to the heading (0 when silent)
+            boxes["search_obs"] = spaces.Box(-np.pi, np.pi, shape=(1,), dtype=np.float32)
+        if cfg.density_patch > 0:  # Phi A / (1 + Phi A) samples
+            boxes["density_obs"] = spaces.Box(0.0, 1.0, shape=(cfg.density_patch**2,), dtype=np.float32)
+        self.observation_space = spaces.Dict(boxes)
         low = self._env.action_spec.space.low[0].cpu().numpy()
         self.action_space = spaces.Box(low, -low, dtype=np.float32)
         self._td = None
 
     def _obs(self, td: Any) -> dict[str, np.ndarray]:
-        return {
-            "observation": td["observation"][0].cpu().numpy(),
-            "uav_history": td["uav_history"][0].cpu().numpy(),
-        }
+        return {k: td[k][0].cpu().numpy() for k in self.observation_space.spaces}
 
     def _info(self, td: Any) -> dict[str, Any]:
         info = {
