@@ -66,3 +66,15 @@ def test_gated_actor_survives_its_checkpoint_and_explains_with_its_gate(tmp_path
     result = explain(ckpt, EnvConfig(max_steps=60), episodes=2, fit_worlds=1, out=tmp_path / "explain")
     assert result["gated_by"] == ["target_visible"]
     assert "while target_visible = 0; the prior otherwise" in (tmp_path / "explain" / "formula.txt").read_text()
+
+
+def test_gate_open_states_are_those_with_every_gate_flag_off():
+    """A gated actor's formula is fitted and checked only where its own network decides (the gate open)."""
+    import torch
+
+    from uav_torchrl.algos.factory import ActionBound
+    from uav_torchrl.explain import gate_open_states
+
+    bound = ActionBound(torch.nn.Linear(4, 1), -torch.ones(1), torch.ones(1), gate_columns=(2, 3))
+    states = torch.tensor([[0.1, 0.2, 0.0, 0.0], [0.3, 0.4, 1.0, 0.0], [0.5, 0.6, 0.0, 1.0], [0.7, 0.8, 0.0, 0.0]])
+    assert torch.equal(gate_open_states(states, bound), states[[0, 3]])

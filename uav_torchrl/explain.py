@@ -111,6 +111,12 @@ class FormulaPolicy(nn.Module):
         return torch.maximum(torch.minimum(out, self.high), self.low)
 
 
+def gate_open_states(states: torch.Tensor, bound: ActionBound) -> torch.Tensor:
+    """The states where ``bound``'s correction gate is open (every gate flag column off): the only states
+    on which a gated actor's own network, and so its formula, decides the action."""
+    return states[(states[:, list(bound.gate_columns)] < 0.5).all(dim=-1)]
+
+
 def _agreement(actor_action: torch.Tensor, formula_action: torch.Tensor) -> dict[str, float]:
     err = (formula_action - actor_action).flatten()
     var = float(actor_action.var())
@@ -170,6 +176,13 @@ def explain(
     half = rec["alive"].clone()
     half[:, fit_worlds:] = False  # fit on the first worlds' states, check on the others
     fit_states, check_states = rec["obs"][half], rec["obs"][rec["alive"] & ~half]
+    if bound.gate_columns:  # the formula speaks only where the gate is open: fit and check it there
+        fit_states, check_states = gate_open_states(fit_states, bound), gate_open_states(check_states, bound)
+        if len(fit_states) < 2 or len(check_states) < 2:
+            raise ValueError(
+                f"fit_worlds={fit_worlds}: fewer than 2 states with the correction gate open in the fit or check "
+                "worlds (the target or an obstacle was always in view); use more fit_worlds"
+            )
     names = feature_names_for(obs.shape[-1], env_config.density_patch**2)
     pick = torch.randperm(len(fit_states), generator=torch.Generator().manual_seed(0))[:MAX_FIT_STATES]
     edges = symbolic_fit(model, fit_states[pick])
@@ -232,8 +245,9 @@ def _gate_note(gated_by: list[str]) -> str:
 def format_report(result: dict[str, Any]) -> str:
     a, s = result["agreement"], result["suite"]
     lines = [f"omega = clip({result['formula']}){_gate_note(result.get('gated_by', []))}", ""]
+    where = " with the gate open" if result.get("gated_by") else ""
     lines.append(
-        f"agreement with the actor on {a['states']} held-out states: R^2 {a['r2']:.3f}, max |error| "
+        f"agreement with the actor on {a['states']} held-out states{where}: R^2 {a['r2']:.3f}, max |error| "
         f"{a['max_abs_error']:.3f}, mean |error| {a['mean_abs_error']:.4f} rad/step"
     )
     lines.append(f"fixed suite (seed {s['suite_seed']}, {s['episodes']} worlds), mean [95% CI]:")
