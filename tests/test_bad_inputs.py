@@ -158,7 +158,7 @@ RUN_BAD = {
         "hold_prior": -1,
     },
     "rollout": {"num_envs": 0, "seed": -1, "policy": "fly", "k_p": -1.0, "picture": "no"},
-    "explain": {"checkpoint": 3, "episodes": 0, "suite_seed": -1, "fit_worlds": 0},
+    "explain": {"checkpoint": 3, "episodes": 0, "suite_seed": -1, "fit_worlds": 0, "weight_simple": 1.5},
     "prediction": {"profile": "huge", "seed": -1, "event_horizon": 0, "occlusion_radius": [7.0, 4.0]},
     "experiments/fig6_density": {"profile": "huge", "seed": "x"},
     "experiments/fig7_alpha": {"profile": "huge", "sweep_dir": 5, "algo": "sac", "suite_seed": -1},

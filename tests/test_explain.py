@@ -78,3 +78,27 @@ def test_gate_open_states_are_those_with_every_gate_flag_off():
     bound = ActionBound(torch.nn.Linear(4, 1), -torch.ones(1), torch.ones(1), gate_columns=(2, 3))
     states = torch.tensor([[0.1, 0.2, 0.0, 0.0], [0.3, 0.4, 1.0, 0.0], [0.5, 0.6, 0.0, 1.0], [0.7, 0.8, 0.0, 0.0]])
     assert torch.equal(gate_open_states(states, bound), states[[0, 3]])
+
+
+def test_weight_simple_trades_the_simplest_function_for_the_best_fit():
+    """explain.weight_simple is passed to pykan's suggest_symbolic: 1 keeps an edge at the simplest function (0),
+    0 picks the best fit (sin for a sin-shaped spline)."""
+    import torch
+    from kan import KAN
+    from kan.spline import curve2coef
+
+    from uav_torchrl.explain import symbolic_fit
+
+    def fitted(weight_simple):
+        model = KAN(width=[1, 1], grid=10, k=3, seed=0, auto_save=False, save_act=True)
+        layer = model.act_fun[0]
+        x = torch.linspace(-1, 1, 200)[:, None]
+        with torch.no_grad():
+            layer.coef.copy_(curve2coef(x, torch.sin(3 * x)[:, :, None], layer.grid, layer.k))
+            layer.scale_base.zero_()
+            layer.scale_sp.fill_(1.0)
+        return symbolic_fit(model, x, weight_simple=weight_simple)[0]
+
+    best, simplest = fitted(0.0), fitted(1.0)
+    assert best["function"] == "sin" and best["r2"] > 0.99
+    assert simplest["function"] == "0"

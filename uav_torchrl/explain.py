@@ -36,13 +36,14 @@ from uav_torchrl.files import atomic_write, pyplot, save_figure, write_json
 from uav_torchrl.models import LeanKAN
 from uav_torchrl.schema import validate_config
 from uav_torchrl.transforms import feature_names_for
-from uav_torchrl.validation import integer, path_or_null
+from uav_torchrl.validation import integer, number, path_or_null
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 #: candidate functions per edge (pykan's SYMBOLIC_LIB names): affine, low powers, the common saturations
 LIBRARY = ("0", "x", "x^2", "x^3", "sin", "tanh", "exp", "abs", "gaussian")
 MAX_FIT_STATES = 512  # states the edges are fitted on (pykan's parameter grid search scales with them)
 ZERO_STD = 1e-6  # an edge whose output varies less than this on the states is taken as 0
+WEIGHT_SIMPLE = 0.8  # pykan's default complexity weight of suggest_symbolic (explain.weight_simple)
 
 
 def _kan_of(agent: TrainedAgent, checkpoint: str):
@@ -55,9 +56,12 @@ def _kan_of(agent: TrainedAgent, checkpoint: str):
     return bound, model
 
 
-def symbolic_fit(model, states: torch.Tensor, library=LIBRARY) -> list[dict[str, Any]]:
+def symbolic_fit(
+    model, states: torch.Tensor, library=LIBRARY, weight_simple: float = WEIGHT_SIMPLE
+) -> list[dict[str, Any]]:
     """Fix every trainable edge of the pykan ``model`` to its best library function on ``states``; returns a
-    row per edge (layer, in, out, function, r2)."""
+    row per edge (layer, in, out, function, r2). ``weight_simple`` is pykan's trade-off in ``suggest_symbolic``
+    between a function's complexity and its fit (1: simplest, 0: best fit)."""
     model.save_act = True
     with torch.no_grad():
         model(states)
@@ -74,7 +78,9 @@ def symbolic_fit(model, states: torch.Tensor, library=LIBRARY) -> list[dict[str,
                     name, r2 = "0", 1.0
                 else:
                     with contextlib.redirect_stdout(io.StringIO()):
-                        name, _, r2, _ = model.suggest_symbolic(layer, i, j, lib=list(library), verbose=False)
+                        name, _, r2, _ = model.suggest_symbolic(
+                            layer, i, j, lib=list(library), verbose=False, weight_simple=weight_simple
+                        )
                 with contextlib.redirect_stdout(io.StringIO()):
                     model.fix_symbolic(layer, i, j, name, verbose=False, log_history=False)
                 rows.append({"layer": layer, "in": i, "out": j, "function": name, "r2": float(r2)})
@@ -164,6 +170,7 @@ def explain(
     suite_seed: int = 1000,
     fit_worlds: int = 16,
     out: Path | None = None,
+    weight_simple: float = WEIGHT_SIMPLE,
 ) -> dict[str, Any]:
     """The formula of the actor in ``checkpoint``, its agreement with the actor and both on the suite."""
     from uav_torchrl.evaluate import evaluate_policy
@@ -185,7 +192,7 @@ def explain(
             )
     names = feature_names_for(obs.shape[-1], env_config.density_patch**2)
     pick = torch.randperm(len(fit_states), generator=torch.Generator().manual_seed(0))[:MAX_FIT_STATES]
-    edges = symbolic_fit(model, fit_states[pick])
+    edges = symbolic_fit(model, fit_states[pick], weight_simple=weight_simple)
     expr = formula_of(model, names)
     formula_net: torch.nn.Module = FormulaPolicy(expr, names, bound.low, bound.high)
     if bound.gate_columns:  # algo.correction_gate: the formula speaks where the actor's gate is open
@@ -266,7 +273,13 @@ def format_report(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-EXPLAIN_KEYS = {"checkpoint": path_or_null, "episodes": integer(1), "suite_seed": integer(0), "fit_worlds": integer(1)}
+EXPLAIN_KEYS = {
+    "checkpoint": path_or_null,
+    "episodes": integer(1),
+    "suite_seed": integer(0),
+    "fit_worlds": integer(1),
+    "weight_simple": number(0.0, 1.0),
+}
 
 
 def validate(cfg: DictConfig) -> None:
@@ -288,6 +301,7 @@ def main(cfg: DictConfig) -> dict[str, Any]:
         suite_seed=int(cfg.suite_seed),
         fit_worlds=int(cfg.fit_worlds),
         out=out,
+        weight_simple=float(cfg.weight_simple),
     )
     print(format_report(result))
     print(f"wrote {out}/formula.txt, formula.tex, explain.json, correction.png, kan_network.png")
