@@ -118,9 +118,9 @@ class FormulaPolicy(nn.Module):
 
 
 def gate_open_states(states: torch.Tensor, bound: ActionBound) -> torch.Tensor:
-    """The states where ``bound``'s correction gate is open (every gate flag column off): the only states
-    on which a gated actor's own network, and so its formula, decides the action."""
-    return states[(states[:, list(bound.gate_columns)] < 0.5).all(dim=-1)]
+    """The states where ``bound``'s correction gate is open: the only states on which a gated actor's own
+    network, and so its formula, decides the action."""
+    return states[bound.gate_open(states)]
 
 
 def _agreement(actor_action: torch.Tensor, formula_action: torch.Tensor) -> dict[str, float]:

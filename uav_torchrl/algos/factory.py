@@ -161,8 +161,12 @@ class ActionBound(nn.Module):
             return out
         with torch.no_grad():
             ref = self._start[0](self._reference_input(obs))
-            open_ = (obs[..., list(self.gate_columns)] < 0.5).all(dim=-1, keepdim=True)
+            open_ = self.gate_open(obs).unsqueeze(-1)
         return torch.where(open_, out, ref)
+
+    def gate_open(self, obs: torch.Tensor) -> torch.Tensor:
+        """True where every gate flag column of ``obs`` is off: the states on which ``net`` decides the action."""
+        return (obs[..., list(self.gate_columns)] < 0.5).all(dim=-1)
 
     def _reference_input(self, obs: torch.Tensor) -> torch.Tensor:
         """The state the gate's prior reads: ``obs``, with phi_g = 0 where ``avoid_first`` says the obstacle rules."""
