@@ -73,11 +73,10 @@ def test_gate_open_states_are_those_with_every_gate_flag_off():
     import torch
 
     from uav_torchrl.algos.factory import ActionBound
-    from uav_torchrl.explain import gate_open_states
 
     bound = ActionBound(torch.nn.Linear(4, 1), -torch.ones(1), torch.ones(1), gate_columns=(2, 3))
     states = torch.tensor([[0.1, 0.2, 0.0, 0.0], [0.3, 0.4, 1.0, 0.0], [0.5, 0.6, 0.0, 1.0], [0.7, 0.8, 0.0, 0.0]])
-    assert torch.equal(gate_open_states(states, bound), states[[0, 3]])
+    assert torch.equal(states[bound.gate_open(states)], states[[0, 3]])
 
 
 def test_weight_simple_trades_the_simplest_function_for_the_best_fit():

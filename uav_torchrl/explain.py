@@ -117,12 +117,6 @@ class FormulaPolicy(nn.Module):
         return torch.maximum(torch.minimum(out, self.high), self.low)
 
 
-def gate_open_states(states: torch.Tensor, bound: ActionBound) -> torch.Tensor:
-    """The states where ``bound``'s correction gate is open: the only states on which a gated actor's own
-    network, and so its formula, decides the action."""
-    return states[bound.gate_open(states)]
-
-
 def _agreement(actor_action: torch.Tensor, formula_action: torch.Tensor) -> dict[str, float]:
     err = (formula_action - actor_action).flatten()
     var = float(actor_action.var())
@@ -184,7 +178,7 @@ def explain(
     half[:, fit_worlds:] = False  # fit on the first worlds' states, check on the others
     fit_states, check_states = rec["obs"][half], rec["obs"][rec["alive"] & ~half]
     if bound.gate_columns:  # the formula speaks only where the gate is open: fit and check it there
-        fit_states, check_states = gate_open_states(fit_states, bound), gate_open_states(check_states, bound)
+        fit_states, check_states = fit_states[bound.gate_open(fit_states)], check_states[bound.gate_open(check_states)]
         if len(fit_states) < 2 or len(check_states) < 2:
             raise ValueError(
                 f"fit_worlds={fit_worlds}: fewer than 2 states with the correction gate open in the fit or check "
