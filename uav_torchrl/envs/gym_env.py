@@ -48,10 +48,12 @@ class UAVSearchTrackGym(gym.Env):
             "observation": spaces.Box(low, high, dtype=np.float32),
             "uav_history": spaces.Box(-cfg.pad, span, shape=(cfg.history_length, 2), dtype=np.float32),
         }
-        if "search_obs" in self._env.observation_spec.keys():  # a bearing relative to the heading (0 when silent)
-            boxes["search_obs"] = spaces.Box(-np.pi, np.pi, shape=(1,), dtype=np.float32)
-        if cfg.density_patch > 0:  # Phi A / (1 + Phi A) samples
-            boxes["density_obs"] = spaces.Box(0.0, 1.0, shape=(cfg.density_patch**2,), dtype=np.float32)
+        # the actor inputs beyond the paper that this config's env emits: (low, high) of each
+        extra = {"search_obs": (-np.pi, np.pi), "density_obs": (0.0, 1.0)}  # a bearing; Phi A / (1 + Phi A)
+        for key, (lo, hi) in extra.items():
+            if key in self._env.observation_spec.keys():
+                shape = tuple(self._env.observation_spec[key].shape[1:])
+                boxes[key] = spaces.Box(lo, hi, shape=shape, dtype=np.float32)
         self.observation_space = spaces.Dict(boxes)
         low = self._env.action_spec.space.low[0].cpu().numpy()
         self.action_space = spaces.Box(low, -low, dtype=np.float32)
