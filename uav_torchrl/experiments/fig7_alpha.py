@@ -40,6 +40,10 @@ PAPER = (
 )
 
 
+#: the alpha at which the paper's coverage peaks (Fig 7)
+PAPER_PEAK = 0.015
+
+
 def checkpoints(cfg: DictConfig, out: Path) -> list[tuple[float, int, str]]:
     """(alpha, seed, checkpoint path) of every trained agent: from ``sweep_dir`` or trained here.
 
@@ -70,6 +74,22 @@ def checkpoints(cfg: DictConfig, out: Path) -> list[tuple[float, int, str]]:
     return found
 
 
+def paired_by_world(rows: list[tuple[float, int, int, float]], ref: float) -> dict[float, dict[str, float]]:
+    """Each alpha's coverage minus ``ref``'s, paired by suite world: world i is the same map and start at every
+    alpha, so per world the mean over that alpha's seeds minus ``ref``'s, with its 95% interval over the worlds
+    (more sensitive than comparing the box plots). ``rows``: (alpha, seed, world, coverage)."""
+    per: dict[float, dict[int, list[float]]] = {}
+    for alpha, _, world, cov in rows:
+        per.setdefault(alpha, {}).setdefault(world, []).append(cov)
+    means = {a: {w: sum(v) / len(v) for w, v in worlds.items()} for a, worlds in per.items()}
+    base = means[ref]
+    out = {}
+    for a in sorted(means):
+        common = sorted(set(means[a]) & set(base))
+        out[a] = mean_ci(torch.tensor([means[a][w] - base[w] for w in common]))
+    return out
+
+
 def run(cfg: DictConfig, out: Path) -> dict:
     prof = profile(cfg)
     per_alpha: dict[float, list[torch.Tensor]] = {}
@@ -98,10 +118,13 @@ def run(cfg: DictConfig, out: Path) -> dict:
     peak = max(alphas, key=lambda a: stats[a]["median"])
     inner = 0 < alphas.index(peak) < len(alphas) - 1
     verdict = (
-        f"{'match' if abs(peak - 0.015) < 1e-9 else ('partial' if inner else 'miss')}: median coverage peaks at "
+        f"{'match' if abs(peak - PAPER_PEAK) < 1e-9 else ('partial' if inner else 'miss')}: median coverage peaks at "
         f"alpha={peak:g} (paper: 0.015); medians " + ", ".join(f"{a:g}: {stats[a]['median']:.3f}" for a in alphas)
     )
     results = {f"{a:g}": s for a, s in stats.items()} | {"peak_alpha": peak}
+    if PAPER_PEAK in per_alpha:  # the paper's peak as the reference of the paired differences
+        paired = paired_by_world(rows, PAPER_PEAK)
+        results["paired_minus_0.015"] = {f"{a:g}": d for a, d in paired.items() if a != PAPER_PEAK}
     return write_summary(out, NAME, cfg, ["figure7.png"], ["coverage.csv"], results, PAPER, verdict)
 
 
