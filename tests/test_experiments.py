@@ -202,17 +202,11 @@ def test_fig7_paired_by_world_matches_a_hand_computation():
     """Per world the mean over seeds minus the reference alpha's, then the mean and 95% interval over worlds."""
     from uav_torchrl.experiments.fig7_alpha import paired_by_world
 
-    rows = [  # (alpha, seed, world, coverage)
-        (0.015, 0, 0, 0.5),
-        (0.015, 1, 0, 0.7),
-        (0.015, 0, 1, 0.4),
-        (0.015, 1, 1, 0.6),
-        (0.03, 0, 0, 0.2),
-        (0.03, 1, 0, 0.4),
-        (0.03, 0, 1, 0.5),
-        (0.03, 1, 1, 0.5),
-    ]
-    paired = paired_by_world(rows, 0.015)
+    per_alpha = {  # alpha -> one coverage tensor per seed over worlds 0, 1
+        0.015: [torch.tensor([0.5, 0.4]), torch.tensor([0.7, 0.6])],
+        0.03: [torch.tensor([0.2, 0.5]), torch.tensor([0.4, 0.5])],
+    }
+    paired = paired_by_world(per_alpha, 0.015)
     # world 0: 0.3 - 0.6 = -0.3; world 1: 0.5 - 0.5 = 0.0 -> mean -0.15, s = 0.2121, half = 1.96 s / sqrt(2)
     assert paired[0.03]["mean"] == pytest.approx(-0.15)
     half = 1.959964 * math.sqrt(0.045) / math.sqrt(2)

@@ -74,20 +74,12 @@ def checkpoints(cfg: DictConfig, out: Path) -> list[tuple[float, int, str]]:
     return found
 
 
-def paired_by_world(rows: list[tuple[float, int, int, float]], ref: float) -> dict[float, dict[str, float]]:
+def paired_by_world(per_alpha: dict[float, list[torch.Tensor]], ref: float) -> dict[float, dict[str, float]]:
     """Each alpha's coverage minus ``ref``'s, paired by suite world: world i is the same map and start at every
     alpha, so per world the mean over that alpha's seeds minus ``ref``'s, with its 95% interval over the worlds
-    (more sensitive than comparing the box plots). ``rows``: (alpha, seed, world, coverage)."""
-    per: dict[float, dict[int, list[float]]] = {}
-    for alpha, _, world, cov in rows:
-        per.setdefault(alpha, {}).setdefault(world, []).append(cov)
-    means = {a: {w: sum(v) / len(v) for w, v in worlds.items()} for a, worlds in per.items()}
-    base = means[ref]
-    out = {}
-    for a in sorted(means):
-        common = sorted(set(means[a]) & set(base))
-        out[a] = mean_ci(torch.tensor([means[a][w] - base[w] for w in common]))
-    return out
+    (more sensitive than comparing the box plots). ``per_alpha``: per alpha, one [worlds] tensor per seed."""
+    base = torch.stack(per_alpha[ref]).double().mean(0)
+    return {a: mean_ci(torch.stack(per_alpha[a]).double().mean(0) - base) for a in sorted(per_alpha)}
 
 
 def run(cfg: DictConfig, out: Path) -> dict:
@@ -119,12 +111,13 @@ def run(cfg: DictConfig, out: Path) -> dict:
     inner = 0 < alphas.index(peak) < len(alphas) - 1
     verdict = (
         f"{'match' if abs(peak - PAPER_PEAK) < 1e-9 else ('partial' if inner else 'miss')}: median coverage peaks at "
-        f"alpha={peak:g} (paper: 0.015); medians " + ", ".join(f"{a:g}: {stats[a]['median']:.3f}" for a in alphas)
+        f"alpha={peak:g} (paper: {PAPER_PEAK:g}); medians "
+        + ", ".join(f"{a:g}: {stats[a]['median']:.3f}" for a in alphas)
     )
     results = {f"{a:g}": s for a, s in stats.items()} | {"peak_alpha": peak}
     if PAPER_PEAK in per_alpha:  # the paper's peak as the reference of the paired differences
-        paired = paired_by_world(rows, PAPER_PEAK)
-        results["paired_minus_0.015"] = {f"{a:g}": d for a, d in paired.items() if a != PAPER_PEAK}
+        paired = paired_by_world(per_alpha, PAPER_PEAK)
+        results[f"paired_minus_{PAPER_PEAK:g}"] = {f"{a:g}": d for a, d in paired.items() if a != PAPER_PEAK}
     return write_summary(out, NAME, cfg, ["figure7.png"], ["coverage.csv"], results, PAPER, verdict)
 
 
