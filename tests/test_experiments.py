@@ -175,6 +175,11 @@ def test_training_curves_from_sweep_folders_match_a_hand_computation(tmp_path):
     assert float(second["tracking_steps"]) == pytest.approx(50.0)
     assert summary["results"]["ddpg"]["seeds"] == 2
     assert summary["results"]["ddpg"]["collision_first1"]["mean"] == pytest.approx(1.0)
+    # a third folder holding ddpg seed 0 again (e.g. another alpha's run): refused, naming both runs
+    shutil.copytree(tmp_path / "sweep0", tmp_path / "sweep2")
+    cfg.sweep_dir = [*cfg.sweep_dir, str(tmp_path / "sweep2")]
+    with pytest.raises(ValueError, match=r"sweep0/0 and .*sweep2/0 are both ddpg seed 0"):
+        run(cfg, out)
 
 
 def test_alpha_sweep_takes_only_its_algorithms_checkpoints(tmp_path):

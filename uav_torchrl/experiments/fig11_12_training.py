@@ -61,8 +61,15 @@ def collect_runs(cfg: DictConfig, out: Path) -> dict[str, dict[int, dict[str, to
         dirs = sorted(p.parent for d in sweeps for p in d.glob("*/resolved_config.yaml"))
         if not dirs:
             raise ValueError(f"sweep_dir={cfg.sweep_dir!r}: no training runs found")
+        where: dict[tuple[str, int], Path] = {}
         for d in dirs:
             algo, seed, m = read_run(d)
+            if (algo, seed) in where:  # e.g. a sweep over alpha: one curve per seed would silently keep the last
+                raise ValueError(
+                    f"sweep_dir: {where[algo, seed]} and {d} are both {algo} seed {seed}; "
+                    "pass folders holding one run per (algo, seed)"
+                )
+            where[algo, seed] = d
             runs.setdefault(algo, {})[seed] = m
         return runs
     prof = profile(cfg)
