@@ -134,6 +134,32 @@ EXACT = [*TINY, "env.max_steps=20", "env.size=200", "env.num_obstacles=0", "env.
 EXACT += ["eval_every=2", "eval_episodes=2", "final_eval_episodes=0"]
 
 
+def test_resumed_timing_continues_the_checkpoints(tmp_path):
+    """timing.json of a resumed run adds the checkpoint's wall and section seconds (the whole run), and says
+    from which episode it counts when the checkpoint predates timing (``timed_from_episode``)."""
+    import json
+
+    from uav_torchrl.algos import load_checkpoint, save_checkpoint
+    from uav_torchrl.train import train
+
+    over = {"env.max_steps": 20, "warmup_frames": 16, "batch_size": 8, "frames_per_batch": 10}
+    over.update({"eval_every": 0, "progress": False, "logger": "none", "final_eval_episodes": 0, "episodes": 2})
+    train(cfg_for(**over), tmp_path / "a")
+    ckpt, a = tmp_path / "a" / "checkpoint.pt", json.loads((tmp_path / "a" / "timing.json").read_text())
+    state = load_checkpoint(ckpt, "kbddpg")
+    assert state["clock"]["wall_s"] == pytest.approx(a["wall_s"], rel=0.05) and a["timed_from_episode"] == 1
+    train(cfg_for(**{**over, "episodes": 3, "resume": str(ckpt)}), tmp_path / "b")
+    b = json.loads((tmp_path / "b" / "timing.json").read_text())
+    assert b["timed_from_episode"] == 1 and b["frames"] > a["frames"]
+    for k in ("wall_s", "update_s", "policy_inference_s"):
+        assert b[k] > state["clock"]["wall_s" if k == "wall_s" else k.replace("policy_inference_s", "policy_s")]
+    del state["clock"]  # a checkpoint from before timing was checkpointed
+    save_checkpoint(tmp_path / "old.pt", state)
+    train(cfg_for(**{**over, "episodes": 3, "resume": str(tmp_path / "old.pt")}), tmp_path / "c")
+    c = json.loads((tmp_path / "c" / "timing.json").read_text())
+    assert c["timed_from_episode"] == 3 and c["wall_s"] < b["wall_s"]
+
+
 @pytest.mark.slow
 def test_sigkill_then_resume_finishes_the_episodes(tmp_path):
     import os

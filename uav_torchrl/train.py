@@ -322,12 +322,27 @@ class Run:
     diag_sum: dict[str, float] = field(default_factory=lambda: dict.fromkeys(UPDATE_DIAGNOSTICS, 0.0))
     diag_n: int = 0
     clock: dict[str, float] = field(default_factory=lambda: {"collect_s": 0.0, "update_s": 0.0, "eval_s": 0.0})
+    # a resumed run's timing continues the checkpoint's: wall and policy seconds before this process, the
+    # first episode the timing covers (> 1 only for a checkpoint written before timing was checkpointed)
+    wall_before: float = 0.0
+    policy_before: float = 0.0
+    timed_from_episode: int = 1
+    started: float = 0.0  # perf_counter() when this process's training loop began
+    policy_clock: Any = None  # _Stopwatch on the exploration policy
     logger: Any = None
     store_anchor: bool = False  # pi0(s) goes into the buffer (KbDDPG's prior anchor; not in older resumed buffers)
 
     @property
     def algo(self) -> DictConfig:
         return self.cfg.algo
+
+    def wall(self) -> float:
+        """Training wall seconds so far, the resumed-from run's included."""
+        return self.wall_before + time.perf_counter() - self.started
+
+    def policy_seconds(self) -> float:
+        """Seconds in the exploration policy's forward so far, the resumed-from run's included."""
+        return self.policy_before + (self.policy_clock.seconds if self.policy_clock is not None else 0.0)
 
 
 def build_run(cfg: DictConfig, out: Path) -> Run:
@@ -395,6 +410,13 @@ def restore(run: Run, path: str) -> dict[str, Any]:
     # collector's first reset draws them again (unfinished episodes of the killed run restart)
     run.env.base_env._generator.set_state(state.get("env_rng_before_reset", state["env_rng"]))
     run.update_carry = float(state.get("update_carry", 0.0))
+    clock = state.get("clock")
+    if clock is not None:
+        run.clock = {k: float(clock[k]) for k in run.clock}
+        run.wall_before, run.policy_before = float(clock["wall_s"]), float(clock["policy_s"])
+        run.timed_from_episode = int(clock.get("timed_from_episode", 1))
+    else:  # written before timing was checkpointed: timing.json covers only the episodes run from here
+        run.timed_from_episode = len(run.rows) + 1
     return state
 
 
@@ -425,6 +447,12 @@ def save_run(run: Run) -> None:
             "env_rng": env.base_env._generator.get_state(),
             "env_rng_before_reset": env.base_env.rng_before_reset,
             "update_carry": run.update_carry,
+            "clock": {
+                **run.clock,
+                "wall_s": run.wall(),
+                "policy_s": run.policy_seconds(),
+                "timed_from_episode": run.timed_from_episode,
+            },
         },
     )
 
@@ -563,9 +591,10 @@ def log_episode(
         save_run(run)
 
 
-def finish(run: Run, wall: float, policy_seconds: float) -> None:
+def finish(run: Run) -> None:
     """Final checkpoint, networks, timing.json, training.png and the start-vs-trained suite comparison."""
     cfg, out, clock = run.cfg, run.out, run.clock
+    wall, policy_seconds = run.wall(), run.policy_seconds()
     save_run(run)
     sync_critic(run.loss, run.critic)
     for name, module in (("actor.pt", run.actor), ("critic.pt", run.critic)):
@@ -580,6 +609,7 @@ def finish(run: Run, wall: float, policy_seconds: float) -> None:
         "env_share_of_training": env_s / max(wall - clock["eval_s"], 1e-9),
         "frames": run.frames,
         "updates": run.updates,
+        "timed_from_episode": run.timed_from_episode,  # 1: the whole run, across any resumes
     }
     write_json(out / "timing.json", timing)
     plot_training(run.rows, out / "training.png", str(run.algo.name))
@@ -610,13 +640,13 @@ def _train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
         torch.set_rng_state(state["rng"])  # its policy probe draws exploration noise from the global RNG
         if run.fill is not None:
             run.fill.dataset, run.fill._since_fit = state["gp_dataset"], int(state["gp_since_fit"])
-    policy_clock = _Stopwatch(run.explore)
+    run.policy_clock = _Stopwatch(run.explore)
     start_logs(run)
     n, episodes = int(cfg.num_envs), int(cfg.episodes)
     device = next(run.actor.parameters()).device
     ret, track = torch.zeros(n, device=device), torch.zeros(n, device=device)
     bar = tqdm(total=episodes, initial=len(run.rows), desc=f"train {cfg.algo.name}", disable=not cfg.progress)
-    start, batches = time.perf_counter(), iter(collector)
+    run.started, batches = time.perf_counter(), iter(collector)
     while len(run.rows) < episodes:
         t0 = time.perf_counter()
         data = next(batches).reshape(n, -1)  # collect (exploration noise on)
@@ -631,13 +661,13 @@ def _train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
             track += nxt["target_visible"][:, t, 0].float()
             for w in nxt["done"][:, t, 0].nonzero().squeeze(1).tolist():
                 if len(run.rows) < episodes:  # exactly `episodes` rows: later ends in this batch are dropped
-                    speed = run.frames / max(time.perf_counter() - start, 1e-9)
+                    speed = run.frames / max(run.wall(), 1e-9)
                     log_episode(run, nxt, w, t, float(ret[w]), float(track[w]), speed)
                     bar.update(1)
                 ret[w], track[w] = 0.0, 0.0
     bar.close()
     collector.shutdown()
-    finish(run, time.perf_counter() - start, policy_clock.seconds)
+    finish(run)
     return run.rows
 
 
