@@ -151,8 +151,8 @@ def test_resumed_timing_continues_the_checkpoints(tmp_path):
     train(cfg_for(**{**over, "episodes": 3, "resume": str(ckpt)}), tmp_path / "b")
     b = json.loads((tmp_path / "b" / "timing.json").read_text())
     assert b["timed_from_episode"] == 1 and b["frames"] > a["frames"]
-    for k in ("wall_s", "update_s", "policy_inference_s"):
-        assert b[k] > state["clock"]["wall_s" if k == "wall_s" else k.replace("policy_inference_s", "policy_s")]
+    for timing_key, clock_key in (("wall_s", "wall_s"), ("update_s", "update_s"), ("policy_inference_s", "policy_s")):
+        assert b[timing_key] > state["clock"][clock_key]
     del state["clock"]  # a checkpoint from before timing was checkpointed
     save_checkpoint(tmp_path / "old.pt", state)
     train(cfg_for(**{**over, "episodes": 3, "resume": str(tmp_path / "old.pt")}), tmp_path / "c")

@@ -280,8 +280,8 @@ def make_logger(cfg: DictConfig, out: Path):
 class _Stopwatch:
     """Seconds spent inside a module's forward (forward hooks): the policy's share of collection."""
 
-    def __init__(self, module: torch.nn.Module) -> None:
-        self.seconds, self._t = 0.0, 0.0
+    def __init__(self, module: torch.nn.Module, seconds: float = 0.0) -> None:
+        self.seconds, self._t = seconds, 0.0  # seconds: a resumed run's count so far
         module.register_forward_pre_hook(lambda *_: self._start())
         module.register_forward_hook(lambda *_: self._stop())
 
@@ -328,7 +328,7 @@ class Run:
     policy_before: float = 0.0
     timed_from_episode: int = 1
     started: float = 0.0  # perf_counter() when this process's training loop began
-    policy_clock: Any = None  # _Stopwatch on the exploration policy
+    policy_clock: Any = None  # _Stopwatch on the exploration policy, from policy_before on
     logger: Any = None
     store_anchor: bool = False  # pi0(s) goes into the buffer (KbDDPG's prior anchor; not in older resumed buffers)
 
@@ -339,10 +339,6 @@ class Run:
     def wall(self) -> float:
         """Training wall seconds so far, the resumed-from run's included."""
         return self.wall_before + time.perf_counter() - self.started
-
-    def policy_seconds(self) -> float:
-        """Seconds in the exploration policy's forward so far, the resumed-from run's included."""
-        return self.policy_before + (self.policy_clock.seconds if self.policy_clock is not None else 0.0)
 
 
 def build_run(cfg: DictConfig, out: Path) -> Run:
@@ -450,7 +446,7 @@ def save_run(run: Run) -> None:
             "clock": {
                 **run.clock,
                 "wall_s": run.wall(),
-                "policy_s": run.policy_seconds(),
+                "policy_s": run.policy_clock.seconds,
                 "timed_from_episode": run.timed_from_episode,
             },
         },
@@ -594,7 +590,7 @@ def log_episode(
 def finish(run: Run) -> None:
     """Final checkpoint, networks, timing.json, training.png and the start-vs-trained suite comparison."""
     cfg, out, clock = run.cfg, run.out, run.clock
-    wall, policy_seconds = run.wall(), run.policy_seconds()
+    wall, policy_seconds = run.wall(), run.policy_clock.seconds
     save_run(run)
     sync_critic(run.loss, run.critic)
     for name, module in (("actor.pt", run.actor), ("critic.pt", run.critic)):
@@ -640,7 +636,7 @@ def _train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
         torch.set_rng_state(state["rng"])  # its policy probe draws exploration noise from the global RNG
         if run.fill is not None:
             run.fill.dataset, run.fill._since_fit = state["gp_dataset"], int(state["gp_since_fit"])
-    run.policy_clock = _Stopwatch(run.explore)
+    run.policy_clock = _Stopwatch(run.explore, run.policy_before)
     start_logs(run)
     n, episodes = int(cfg.num_envs), int(cfg.episodes)
     device = next(run.actor.parameters()).device
