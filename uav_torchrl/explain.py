@@ -184,7 +184,7 @@ def explain(
                 f"fit_worlds={fit_worlds}: fewer than 2 states with the correction gate open in the fit or check "
                 "worlds (the target or an obstacle was always in view); use more fit_worlds"
             )
-    names = feature_names_for(obs.shape[-1], env_config.density_patch**2)
+    names = feature_names_for(obs.shape[-1], env_config.density_cells)
     pick = torch.randperm(len(fit_states), generator=torch.Generator().manual_seed(0))[:MAX_FIT_STATES]
     edges = symbolic_fit(model, fit_states[pick], weight_simple=weight_simple)
     expr = formula_of(model, names)

@@ -25,8 +25,11 @@ OBSERVED_ENV_KEYS = (
     "search_distance_weight",
     "sweep_cue",
     "sweep_until",
+    "sweep_from_step",
+    "sweep_skip_covered",
     "density_patch",
     "density_patch_span",
+    "coverage_patch",
     "obstacle_bearing_power",
 )
 

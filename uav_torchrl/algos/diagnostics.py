@@ -99,7 +99,7 @@ def _rollout(
         rec["reward"].append(nxt["reward"][:, 0])
         rec["alive"].append(alive.clone())
         rec["terminated"].append(nxt["terminated"][:, 0] & alive)
-        names = feature_names_for(td[OBS].shape[-1], env_config.density_patch**2)  # flags as the actor sees them
+        names = feature_names_for(td[OBS].shape[-1], env_config.density_cells)  # flags as the actor sees them
         flags = td[OBS][:, [names.index("obstacle_visible"), names.index("target_visible")]]
         rec["free"].append((flags == 0).all(dim=1))
         rec["heading"].append(td["uav_heading"][:, 0].clone())

@@ -223,7 +223,7 @@ def make_actor(algo: Mapping[str, Any], env: TransformedEnv) -> TensorDictModule
         net: nn.Module = _TanhScale(MLP(in_features=n_obs, out_features=n_act, num_cells=cells), low, high)
     else:
         base_config = getattr(getattr(env, "base_env", None), "config", None)
-        names = feature_names_for(n_obs, int(getattr(base_config, "density_patch", 0)) ** 2)
+        names = feature_names_for(n_obs, base_config.density_cells if base_config is not None else 0)
         if name == "kbddpg":
             kan = build_prior_kan(
                 str(algo["prior"]), names, extra_nodes=int(algo["extra_nodes"]), seed=int(algo.get("seed", 0))

@@ -37,6 +37,7 @@ class EnvConfig:
     k2: float = 5.0  # tracking reward coefficient
     k3: float = 25.0  # target-loss penalty coefficient
     k4: float = 200.0  # collision penalty coefficient
+    k5: float = 0.0  # beyond the paper (session 22): coverage reward r5 = k5 * cells first seen this step / (2 R v dt)
     history_length: int = 100  # UAV positions kept for the state extractor (Sec 4.1)
     # --- left open by the paper: our choices -----------------------------------------------
     dt: float = 1.0  # integration step of both unicycle models
@@ -64,11 +65,14 @@ class EnvConfig:
     search_distance_weight: float = 0.3  # block score: mean density / uniform + this * distance / M
     sweep_cue: bool = False  # true: emit search_obs, the bearing to the coverage sweep's current waypoint (session 16)
     sweep_until: str = "always"  # "first_sighting": the sweep cue is 0 once the target has been seen this episode
+    sweep_from_step: int = 0  # T > 0 (session 22): the sweep cue is 0 before step T; at step T the sweep restarts
+    sweep_skip_covered: float = 0.0  # q > 0 (session 22): the cursor skips waypoints whose lanes are >= q covered
     # --- beyond the paper (issue 12): what an asymmetric critic sees and the actor does not -------------
     privileged_blocks: int = 0  # > 0: emit privileged_obs (B x B block means of Phi, true target offset, pose, time)
     # --- beyond the paper (issue 12, session 5): the local information density in the actor's state -----
     density_patch: int = 0  # K > 0: emit density_obs, Phi sampled on a K x K grid in the UAV's body frame
     density_patch_span: float = 2.0  # the grid spans +- this many FOV radii ahead/behind and left/right
+    coverage_patch: bool = False  # session 22: density_obs also carries K x K seen-ever flags on the same grid
     # --- beyond the paper (issue 12, session 8): an obstacle bearing that does not flip in a corner -------
     obstacle_bearing_power: float = 0.0  # 0: phi_o to the nearest obstacle cell; p > 0: to the d^-p weighted mean
 
@@ -136,7 +140,7 @@ class EnvConfig:
             bad("alpha", "must lie in [0, 1]")
         if number("max_steps", integer=True) <= 0:
             bad("max_steps", "must be positive")
-        for key in ("k1", "k2", "k3", "k4"):
+        for key in ("k1", "k2", "k3", "k4", "k5"):
             if number(key) < 0:
                 bad(key, "must be non-negative (penalties are applied with a minus sign)")
         if number("history_length", integer=True) < 1:
@@ -203,14 +207,31 @@ class EnvConfig:
             bad("sweep_until", f"must be one of {SWEEP_UNTIL}")
         if self.sweep_until != "always" and not self.sweep_cue:
             bad("sweep_until", "needs env.sweep_cue=true (it says when the sweep cue stops)")
+        if not 0 <= number("sweep_from_step", integer=True) < self.max_steps:
+            bad("sweep_from_step", f"must lie in [0, max_steps = {self.max_steps}) (0: the sweep from the first step)")
+        if self.sweep_from_step > 0 and not self.sweep_cue:
+            bad("sweep_from_step", "needs env.sweep_cue=true (it says when the sweep cue starts)")
+        if not 0.0 <= number("sweep_skip_covered") <= 1.0:
+            bad("sweep_skip_covered", "must lie in [0, 1] (0: off, the planner's cursor)")
+        if self.sweep_skip_covered > 0 and not self.sweep_cue:
+            bad("sweep_skip_covered", "needs env.sweep_cue=true (it changes the sweep cue's cursor)")
         if not 0 <= number("privileged_blocks", integer=True) <= min(16, self.size):
             bad("privileged_blocks", f"must lie in [0, {min(16, self.size)}] (0: off)")
         if not 0 <= number("density_patch", integer=True) <= 15:
             bad("density_patch", "must lie in [0, 15] (0: off)")
         if number("density_patch_span") <= 0:
             bad("density_patch_span", "must be positive (FOV radii)")
+        if not isinstance(self.coverage_patch, bool):
+            bad("coverage_patch", "must be true or false")
+        if self.coverage_patch and self.density_patch == 0:
+            bad("coverage_patch", "needs env.density_patch > 0 (it samples the density patch's grid)")
         if not 0 <= number("obstacle_bearing_power") <= 16:
             bad("obstacle_bearing_power", "must lie in [0, 16] (0: the nearest obstacle cell, the paper)")
+
+    @property
+    def density_cells(self) -> int:
+        """Entries of ``density_obs``: K^2 density samples, and K^2 seen-ever flags with ``coverage_patch``."""
+        return self.density_patch**2 * (2 if self.coverage_patch else 1)
 
     @property
     def pad(self) -> int:

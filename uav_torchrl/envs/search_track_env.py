@@ -26,7 +26,7 @@ from .geometry import place_separated_centres, random_star_polygons, rasterise_p
 from .raster import render_world
 from .sweep import CoverageSweep
 
-REWARD_TERMS = ("search", "tracking", "loss", "collision")
+REWARD_TERMS = ("search", "tracking", "loss", "collision", "coverage")  # coverage: k5, beyond the paper (0 in it)
 PRIVILEGED_EXTRA = 7  # privileged_obs entries before the density blocks: target offset (2), pose (4), time (1)
 _START_CANDIDATES = 16  # candidate start positions drawn per world and round
 _PLACEMENT_ROUNDS = 20  # whole-layout redraws before a world is declared impossible
@@ -146,6 +146,9 @@ class UAVSearchTrackEnv(EnvBase):
         }
         self._last: dict[str, torch.Tensor] | None = None
         self._sweep = CoverageSweep(cfg, device=dev) if cfg.sweep_cue else None
+        self._lane_cells = None  # env.sweep_skip_covered: the cells sampled along each waypoint's two lanes
+        if self._sweep is not None and cfg.sweep_skip_covered > 0:
+            self._lane_cells = self._sweep.lane_points().round().long().clamp(0, m - 1)
         self._block_pool, self._block_centre = self._search_blocks(m, cfg.search_block, dev)
         b = cfg.privileged_blocks  # B x B blocks of about M / B cells (the last may be shorter)
         self._priv_pool = self._search_blocks(m, math.ceil(m / b), dev)[0] if b > 0 else None
@@ -187,7 +190,7 @@ class UAVSearchTrackEnv(EnvBase):
         if cfg.search_block > 0 or cfg.sweep_cue:
             self.observation_spec["search_obs"] = real(1)
         if cfg.density_patch > 0:
-            self.observation_spec["density_obs"] = real(cfg.density_patch**2)
+            self.observation_spec["density_obs"] = real(cfg.density_cells)
         if cfg.privileged_blocks > 0:
             self.observation_spec["privileged_obs"] = real(PRIVILEGED_EXTRA + len(self._priv_pool) ** 2)
         if cfg.action_accel:
@@ -563,6 +566,8 @@ class UAVSearchTrackEnv(EnvBase):
             cue = self._sweep.bearing(st["sweep_wp"], st["uav_pos"], st["uav_theta"])[:, None]
             if self.config.sweep_until == "first_sighting":  # silent once the target was seen this episode
                 cue = cue * (st["unseen"] >= self._never_seen)[:, None].to(cue.dtype)
+            if self.config.sweep_from_step > 0:  # silent before step T
+                cue = cue * (st["step"] >= self.config.sweep_from_step)[:, None].to(cue.dtype)
             td.set("search_obs", cue)
         if self.config.density_patch > 0:
             td.set("density_obs", self._density_patch(st["uav_pos"], st["uav_theta"]))
@@ -588,7 +593,12 @@ class UAVSearchTrackEnv(EnvBase):
         worlds = torch.arange(len(theta), device=pos.device)[:, None]
         info = self._info  # only the K^2 cells: Phi = scale * q (the full map would be O(M^2) per step)
         v = (info.scale[:, None] * info.inner()[worlds, xi, yi] * info.area).float()
-        return torch.where(inside, v / (1 + v), torch.ones_like(v))
+        patch = torch.where(inside, v / (1 + v), torch.ones_like(v))
+        if not cfg.coverage_patch:
+            return patch
+        # session 22: 1 where the cell has ever been in the FOV (or is an obstacle / off the map), else 0
+        seen = (torch.take(self._cells, self._flat(worlds, xi, yi)) & _COVERED) != 0
+        return torch.cat((patch, torch.where(inside, seen.float(), torch.ones_like(v))), dim=1)
 
     def _privileged(self, st: dict[str, torch.Tensor]) -> torch.Tensor:
         """privileged_obs [n, 7 + B^2] (beyond the paper, for an asymmetric critic): the true target's offset
@@ -628,7 +638,7 @@ class UAVSearchTrackEnv(EnvBase):
         assert self._last is not None
         st, last = dict(self._state), self._last
         wp, dl = st["sweep_wp"].clone(), st["sweep_deadline"].clone()
-        wp[idx], dl[idx] = self._sweep.start(st["uav_pos"][idx])
+        wp[idx], dl[idx] = self._sweep_begin(st["uav_pos"][idx], idx)
         new_wp, new_dl = self._sweep_step(st, last, wp, dl)
         sel = torch.zeros_like(wp, dtype=torch.bool)
         sel[idx] = True
@@ -638,17 +648,48 @@ class UAVSearchTrackEnv(EnvBase):
     def _sweep_step(
         self, st: dict[str, torch.Tensor], sense: dict[str, torch.Tensor], wp: torch.Tensor, dl: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """The sweep cursor after observing ``sense`` (the coverage planner's rules, uav_torchrl.envs.sweep)."""
+        """The sweep cursor after observing ``sense`` (the coverage planner's rules, uav_torchrl.envs.sweep);
+        with ``sweep_from_step`` = T it starts afresh at step T, with ``sweep_skip_covered`` it passes over
+        waypoints whose two lanes have been seen (beyond the paper, session 22)."""
         assert self._sweep is not None
-        return self._sweep.step(
+        pos = st["uav_pos"]
+        wp, dl = self._sweep.step(
             wp,
             dl,
-            st["uav_pos"],
+            pos,
             st["uav_theta"],
             sense["obstacle_obs"],
             sense["obstacle_visible"][:, 0],
             sense["target_visible"][:, 0],
         )
+        if self.config.sweep_from_step > 0:
+            again = st["step"] == self.config.sweep_from_step
+            if again.any():
+                wp0, dl0 = self._sweep_begin(pos, self._worlds)
+                wp, dl = torch.where(again, wp0, wp), torch.where(again, dl0, dl)
+        if self._lane_cells is not None:
+            new = CoverageSweep.skip_covered(wp, self._lanes_covered())
+            dl = torch.where(new != wp, self._sweep.deadline(pos, new), dl)
+            wp = new
+        return wp, dl
+
+    def _sweep_begin(self, pos: torch.Tensor, idx: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(waypoint, deadline) of a sweep starting at ``pos`` in the worlds ``idx``: the nearest waypoint, with
+        ``sweep_skip_covered`` the nearest one whose lanes are not both seen."""
+        assert self._sweep is not None
+        if self._lane_cells is None:
+            return self._sweep.start(pos)
+        wp = self._sweep.start_uncovered(pos, self._lanes_covered()[idx])
+        return wp, self._sweep.deadline(pos, wp)
+
+    def _lanes_covered(self) -> torch.Tensor:
+        """[n, K]: whether both lanes of each sweep waypoint have at least ``sweep_skip_covered`` of their
+        sample cells covered (ever in the FOV; obstacle cells count as covered)."""
+        assert self._lane_cells is not None
+        lc, n = self._lane_cells, self._cells.shape[0]
+        flat = self._flat(self._worlds.view(n, 1, 1, 1), lc[None, ..., 0], lc[None, ..., 1])  # [n, K, 2, S]
+        share = ((torch.take(self._cells, flat) & _COVERED) != 0).float().mean(dim=3)
+        return (share >= self.config.sweep_skip_covered).all(dim=2)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         cfg, dev, n = self.config, self.device, self.num_envs
@@ -699,8 +740,10 @@ class UAVSearchTrackEnv(EnvBase):
             "step": step,
             "history": torch.cat((old["history"][:, 1:], pos[:, None, :]), dim=1),
         }
+        covered_before = self._covered_count.clone()
         sense = self._sense(st, None, update_density=True)
         st["entropy"] = sense.pop("entropy")
+        fresh = self._covered_count - covered_before  # cells first seen this step (the coverage reward's count)
         visible = sense["target_visible"].squeeze(1)
         st["visible"] = visible
         st["unseen"] = torch.where(visible, 0, (old["unseen"] + 1).clamp(max=self._never_seen))
@@ -717,11 +760,13 @@ class UAVSearchTrackEnv(EnvBase):
             "tracking": (cfg.k2 * visible.float())[:, None],
             "loss": (-cfg.k3 * (old["visible"] & ~visible).float())[:, None],
             "collision": (-cfg.k4 * collided.float())[:, None],
+            # beyond the paper: r5 = k5 per step's worth of never-seen cells (a straight flight's 2 R v dt new cells)
+            "coverage": (cfg.k5 * fresh / (2 * cfg.fov_radius * cfg.uav_speed * cfg.dt))[:, None],
         }
         self._state = st
         self._last = sense
         td = self._output(st, sense, terms, collided[:, None], (step >= cfg.max_steps)[:, None])
-        td.set("reward", terms["search"] + terms["tracking"] + terms["loss"] + terms["collision"])
+        td.set("reward", terms["search"] + terms["tracking"] + terms["loss"] + terms["collision"] + terms["coverage"])
         return td
 
     def place(

@@ -68,7 +68,7 @@ def make_state_transforms(
     keys: tuple[str, ...] = ("h_s", "obstacle_obs", "target_obs", "obstacle_visible", flag)
     if env_config.search_block > 0 or env_config.sweep_cue:  # beyond the paper: the env's search cue phi_s
         keys += ("search_obs",)
-    cells = env_config.density_patch**2
+    cells = env_config.density_cells
     if cells:  # beyond the paper: the local density patch d_0 .. after it
         keys += ("density_obs",)
     if hold:  # beyond the paper: the target flag stays on for flag_hold steps after the target was last seen
