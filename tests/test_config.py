@@ -303,3 +303,17 @@ def test_fallback_presets_set_exactly_their_keys_over_the_defaults(name):
         assert a[group][key] != value  # the preset changes it ...
         a[group][key] = value
     assert a == b  # ... and nothing else
+
+
+def test_coverage_reward_preset_sets_its_two_keys_over_the_default():
+    """+preset=coverage_reward (session 23) is the default with env.k5=5 and env.coverage_patch=true, the arm
+    trained as `seed=S env.k5=5 env.coverage_patch=true` in docs/learning.md, and nothing else."""
+    from uav_torchrl.train import validate
+
+    plain, preset = _compose("train"), _compose("train", ["+preset=coverage_reward"])
+    validate(preset)
+    assert OmegaConf.to_container(preset) == OmegaConf.to_container(
+        _compose("train", ["env.k5=5.0", "env.coverage_patch=true"])
+    )
+    assert (plain.env.k5, plain.env.coverage_patch) == (0.0, False)
+    assert (preset.env.k5, preset.env.coverage_patch) == (5.0, True)
