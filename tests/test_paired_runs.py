@@ -55,3 +55,5 @@ def test_refuses_different_suites_and_uneven_arms(tmp_path):
         compare([tmp_path / "nowhere"], [b])
     with pytest.raises(SystemExit, match="usage"):
         main([f"a={a}"])
+    with pytest.raises(SystemExit, match="usage"):  # a word without key=, e.g. a forgotten "b=", is not dropped
+        main([f"a={a}", f"b={b}", str(b)])

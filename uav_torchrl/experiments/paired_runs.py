@@ -94,11 +94,12 @@ def table(result: dict[str, Any]) -> str:
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     """Command-line entry point (see the module docstring)."""
-    args = dict(x.split("=", 1) for x in (sys.argv[1:] if argv is None else argv) if "=" in x)
-    unknown = set(args) - {"a", "b", "out"}
+    tokens = sys.argv[1:] if argv is None else argv
+    args = dict(x.split("=", 1) for x in tokens if "=" in x)
+    unknown = (set(args) - {"a", "b", "out"}) | {x for x in tokens if "=" not in x}
     if unknown or not {"a", "b"} <= set(args):
         usage = "python -m uav_torchrl.experiments.paired_runs a=DIR,.. b=DIR,.. [out=FILE]"
-        raise SystemExit(f"usage: {usage} (got {sorted(args)})")
+        raise SystemExit(f"usage: {usage} (got {tokens})")
     result = compare([Path(p) for p in args["a"].split(",")], [Path(p) for p in args["b"].split(",")])
     if "out" in args:
         atomic_write(Path(args["out"]), json.dumps(strict_json(result), indent=2, allow_nan=False))
