@@ -60,6 +60,8 @@ ENV_BAD = {
     "map_bank": -1,
     "density_patch_span": 0.0,
     "obstacle_bearing_power": -1.0,
+    "shield_horizon": 5,
+    "shield_rates": 1,
 }
 STATE_BAD = {
     "w0": 0,

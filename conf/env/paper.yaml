@@ -51,3 +51,6 @@ density_patch_span: 2.0   # the grid spans +- this many FOV radii ahead/behind a
 coverage_patch: false     # session 22: density_obs also carries the K x K seen-ever flags of the same grid (1 seen, off-map or obstacle)
 # beyond the paper (issue 12, session 8): phi_o to the d^-p weighted mean of the obstacle cells within R (no flip in a corner)
 obstacle_bearing_power: 0.0  # 0 = the paper: phi_o is the bearing of the nearest obstacle cell
+# beyond the paper (issue 12, session 24): a safety filter on the heading rate; 0 = off (the paper)
+shield_horizon: 0         # H > 0: fly the nearest rate whose constant-rate arc stays clear of obstacles and the border for H steps (H v dt <= fov_radius)
+shield_rates: 11          # with shield_horizon: candidate rates evenly spread over [-omega_max, omega_max], beside the commanded one

@@ -75,6 +75,9 @@ class EnvConfig:
     coverage_patch: bool = False  # session 22: density_obs also carries K x K seen-ever flags on the same grid
     # --- beyond the paper (issue 12, session 8): an obstacle bearing that does not flip in a corner -------
     obstacle_bearing_power: float = 0.0  # 0: phi_o to the nearest obstacle cell; p > 0: to the d^-p weighted mean
+    # --- beyond the paper (issue 12, session 24): a safety filter on the heading rate ---------------------
+    shield_horizon: int = 0  # H > 0: fly the nearest heading rate whose constant-rate arc stays clear for H steps
+    shield_rates: int = 11  # candidate rates, evenly spaced over [-omega_max, omega_max], beside the commanded one
 
     @classmethod
     def from_any(cls, config: EnvConfig | Mapping[str, Any] | None = None, **overrides: Any) -> EnvConfig:
@@ -227,6 +230,18 @@ class EnvConfig:
             bad("coverage_patch", "needs env.density_patch > 0 (it samples the density patch's grid)")
         if not 0 <= number("obstacle_bearing_power") <= 16:
             bad("obstacle_bearing_power", "must lie in [0, 16] (0: the nearest obstacle cell, the paper)")
+        if number("shield_horizon", integer=True) < 0:
+            bad("shield_horizon", "must be non-negative (0: off)")
+        v_max = self.speed_range[1] if self.action_accel else self.uav_speed
+        if self.shield_horizon * v_max * self.dt > self.fov_radius:
+            reach = math.floor(self.fov_radius / (v_max * self.dt))
+            bad(
+                "shield_horizon",
+                f"looks {self.shield_horizon * v_max * self.dt:g} cells ahead, beyond the sensing "
+                f"range fov_radius = {self.fov_radius:g} (at most {reach} steps at speed {v_max:g})",
+            )
+        if number("shield_rates", integer=True) < 2:
+            bad("shield_rates", "must be at least 2 (the candidate rates include both bounds)")
 
     @property
     def density_cells(self) -> int:

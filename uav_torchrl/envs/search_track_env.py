@@ -114,6 +114,7 @@ class UAVSearchTrackEnv(EnvBase):
         self._controls = torch.tensor(cfg.target_controls, dtype=torch.float32, device=dev)
         v_max = cfg.speed_range[1] if cfg.action_accel else cfg.uav_speed
         self._uav_sub = self._fractions(v_max * cfg.dt)
+        self._shield_rates = torch.linspace(-cfg.omega_max, cfg.omega_max, cfg.shield_rates, device=dev)[None, :]
         self._tgt_sub = self._fractions(max(2 * cfg.target_speed, 1e-6) * cfg.dt)
 
         side = self._side
@@ -691,16 +692,41 @@ class UAVSearchTrackEnv(EnvBase):
         share = ((torch.take(self._cells, flat) & _COVERED) != 0).float().mean(dim=3)
         return (share >= self.config.sweep_skip_covered).all(dim=2)
 
+    def shielded_rate(
+        self, pos: torch.Tensor, theta: torch.Tensor, v: torch.Tensor, omega: torch.Tensor
+    ) -> torch.Tensor:
+        """The heading rate the safety filter flies (``env.shield_horizon`` = H; beyond the paper, session 24).
+
+        Each candidate (the commanded ``omega`` [n] and ``shield_rates`` rates spread over the bound) is held for
+        H steps of the unicycle (Sec 2.1), and its arc counts the steps it stays off obstacles and the map
+        border (within H v dt <= R, the sensing range). The commanded rate is kept when its arc is clear for
+        all H steps; otherwise the nearest rate among those clear the longest is flown."""
+        cfg, n = self.config, pos.shape[0]
+        cand = torch.cat((omega[:, None], self._shield_rates.expand(n, -1)), dim=1)  # [n, C]
+        k = torch.arange(1, cfg.shield_horizon + 1, device=pos.device, dtype=pos.dtype)
+        th = theta[:, None, None] + cand[:, :, None] * k * cfg.dt  # [n, C, H]: theta_{t+k}
+        moves = (v * cfg.dt)[:, None, None, None] * torch.stack((torch.cos(th), torch.sin(th)), dim=-1)
+        ends = pos[:, None, None, :] + moves.cumsum(dim=2)  # [n, C, H, 2]: p_{t+k}
+        starts = torch.cat((pos[:, None, None, :].expand(-1, cand.shape[1], 1, -1), ends[:, :, :-1]), dim=2)
+        pts = starts[..., None, :] + self._uav_sub[:, None] * (ends - starts)[..., None, :]  # [n, C, H, S, 2]
+        blocked = self._blocked(self._worlds.view(n, 1, 1, 1), pts).any(dim=-1)  # [n, C, H]
+        clear = (~blocked).long().cumprod(dim=2).sum(dim=2)  # [n, C]: steps before the arc's first hit
+        gap = (cand - omega[:, None]).abs()
+        gap = torch.where(clear == clear.max(dim=1, keepdim=True).values, gap, torch.inf)
+        return cand.gather(1, gap.argmin(dim=1, keepdim=True)).squeeze(1)
+
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         cfg, dev, n = self.config, self.device, self.num_envs
         old = self._state
         action = self._checked_action(tensordict.get("action"))
         omega = action[:, 0].clamp(-cfg.omega_max, cfg.omega_max)
-        theta = wrap_angle(old["uav_theta"] + omega * cfg.dt)  # theta_{t+1} = theta_t + omega dt
         v = old["uav_v"]
         if cfg.action_accel:  # v_{t+1} = v_t + a dt
             acc = action[:, 1].clamp(-cfg.accel_max, cfg.accel_max)
             v = (v + acc * cfg.dt).clamp(cfg.speed_range[0], cfg.speed_range[1])
+        if cfg.shield_horizon > 0:
+            omega = self.shielded_rate(old["uav_pos"], old["uav_theta"], v, omega)
+        theta = wrap_angle(old["uav_theta"] + omega * cfg.dt)  # theta_{t+1} = theta_t + omega dt
         heading = torch.stack((torch.cos(theta), torch.sin(theta)), dim=1)
         pos = old["uav_pos"] + (v * cfg.dt)[:, None] * heading
         collided = self._path_blocked(self._worlds, old["uav_pos"], pos, self._uav_sub)
