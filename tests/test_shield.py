@@ -113,3 +113,14 @@ def test_in_open_space_the_filter_changes_nothing(omega, h):
         outs.append(env.step(td)["next"])
     torch.testing.assert_close(outs[0]["uav_position"], outs[1]["uav_position"])
     torch.testing.assert_close(outs[0]["uav_heading"], outs[1]["uav_heading"])
+
+
+def test_the_straight_line_policy_crashes_without_the_filter_and_never_with_it():
+    from uav_torchrl.evaluate import evaluate_policy
+
+    crashes = {}
+    for h in (0, 2):
+        _, data = evaluate_policy("straight", EnvConfig(max_steps=120, shield_horizon=h), episodes=6, suite_seed=4)
+        crashes[h] = int(data["collision"].sum())
+    assert crashes[0] == 6  # 360 cells of straight flight leave a 125-cell map
+    assert crashes[2] == 0
