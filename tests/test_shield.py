@@ -48,6 +48,9 @@ def test_off_by_default_and_checked():
     with pytest.raises(ValueError, match=r"env\.shield_horizon=5: .*beyond the sensing range fov_radius = 12"):
         EnvConfig(shield_horizon=5).validate()  # 5 steps x 3 cells > R = 12
     EnvConfig(shield_horizon=4).validate()
+    off = UAVSearchTrackEnv(num_envs=2, seed=0)
+    omega = torch.tensor([0.3, -0.7])
+    assert torch.equal(off.shielded_rate(torch.zeros(2, 2), torch.zeros(2), torch.full((2,), 3.0), omega), omega)
     with pytest.raises(ValueError, match=r"env\.shield_rates=1"):
         EnvConfig(shield_horizon=4, shield_rates=1).validate()
 

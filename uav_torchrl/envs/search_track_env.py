@@ -702,6 +702,8 @@ class UAVSearchTrackEnv(EnvBase):
         border (within H v dt <= R, the sensing range). The commanded rate is kept when its arc is clear for
         all H steps; otherwise the nearest rate among those clear the longest is flown."""
         cfg, n = self.config, pos.shape[0]
+        if cfg.shield_horizon == 0:  # the filter is off: the commanded rate flies
+            return omega
         cand = torch.cat((omega[:, None], self._shield_rates.expand(n, -1)), dim=1)  # [n, C]
         k = torch.arange(1, cfg.shield_horizon + 1, device=pos.device, dtype=pos.dtype)
         th = theta[:, None, None] + cand[:, :, None] * k * cfg.dt  # [n, C, H]: theta_{t+k}
