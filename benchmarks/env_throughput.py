@@ -11,6 +11,7 @@ full-map density update and entropy sum every step) on default maps in the same 
 env's throughput at 1024 worlds as a multiple of it (issue 13 targets: >= 20x step only, >= 15x with resets),
 with resets also for ``env.map_bank`` (``--map-bank``, default 256: maps drawn once, reused on resets).
 ``--bearing-power P`` times ``env.obstacle_bearing_power=P`` beside the nearest-cell bearing (1024 worlds).
+``--shield H`` times the safety filter ``env.shield_horizon=H`` beside no filter (1024 worlds, step only).
 ``--reference-only`` skips the size/num_envs table.
 """
 
@@ -81,6 +82,7 @@ def main() -> None:
         default=0.0,
         help="also time env.obstacle_bearing_power=P (1024 worlds, step only)",
     )
+    parser.add_argument("--shield", type=int, default=0, help="also time env.shield_horizon=H (1024 worlds, step only)")
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -112,6 +114,11 @@ def main() -> None:
         weighted = steps_per_second(1024, 125, args.steps, reset=False, obstacle_bearing_power=args.bearing_power)
         print(f"\nenv.obstacle_bearing_power={args.bearing_power:g}, num_envs=1024 size=125, step only:")
         print(f"  nearest cell {plain:,.0f}  weighted {weighted:,.0f} env-steps/s  ratio {weighted / plain:.2f}")
+    if args.shield > 0:  # the safety filter on the heading rate (beyond the paper, session 24) against none
+        plain = steps_per_second(1024, 125, args.steps, reset=False)
+        shielded = steps_per_second(1024, 125, args.steps, reset=False, shield_horizon=args.shield)
+        print(f"\nenv.shield_horizon={args.shield}, num_envs=1024 size=125, step only:")
+        print(f"  no filter {plain:,.0f}  filter {shielded:,.0f} env-steps/s  ratio {shielded / plain:.2f}")
     if args.compile:
         print("\ncompile_fov=true (torch.compile of the FOV kernel), num_envs=1024:")
         for size in (125, 300):
