@@ -232,7 +232,7 @@ class EnvConfig:
             bad("obstacle_bearing_power", "must lie in [0, 16] (0: the nearest obstacle cell, the paper)")
         if number("shield_horizon", integer=True) < 0:
             bad("shield_horizon", "must be non-negative (0: off)")
-        v_max = self.speed_range[1] if self.action_accel else self.uav_speed
+        v_max = self.max_uav_speed
         if self.shield_horizon * v_max * self.dt > self.fov_radius:
             reach = math.floor(self.fov_radius / (v_max * self.dt))
             bad(
@@ -249,7 +249,11 @@ class EnvConfig:
         return self.density_patch**2 * (2 if self.coverage_patch else 1)
 
     @property
+    def max_uav_speed(self) -> float:
+        """The fastest the UAV can fly: v, or the top of ``speed_range`` when the action accelerates."""
+        return max(self.uav_speed, self.speed_range[1]) if self.action_accel else self.uav_speed
+
+    @property
     def pad(self) -> int:
         """Border (cells) added around the grid so every FOV window is an in-bounds slice."""
-        v_max = max(self.uav_speed, self.speed_range[1]) if self.action_accel else self.uav_speed
-        return int(math.ceil(self.fov_radius)) + int(math.ceil(v_max * self.dt)) + 2
+        return int(math.ceil(self.fov_radius)) + int(math.ceil(self.max_uav_speed * self.dt)) + 2

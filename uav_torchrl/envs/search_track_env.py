@@ -112,8 +112,7 @@ class UAVSearchTrackEnv(EnvBase):
         n_look = max(1, int(math.ceil(cfg.target_lookahead)))
         self._look = torch.linspace(cfg.target_lookahead / n_look, cfg.target_lookahead, n_look, device=dev)
         self._controls = torch.tensor(cfg.target_controls, dtype=torch.float32, device=dev)
-        v_max = cfg.speed_range[1] if cfg.action_accel else cfg.uav_speed
-        self._uav_sub = self._fractions(v_max * cfg.dt)
+        self._uav_sub = self._fractions(cfg.max_uav_speed * cfg.dt)
         self._shield_rates = torch.linspace(-cfg.omega_max, cfg.omega_max, cfg.shield_rates, device=dev)[None, :]
         self._tgt_sub = self._fractions(max(2 * cfg.target_speed, 1e-6) * cfg.dt)
 
