@@ -320,9 +320,10 @@ class UAVSearchTrackEnv(EnvBase):
     def _path_blocked(
         self, world: torch.Tensor, start: torch.Tensor, end: torch.Tensor, fr: torch.Tensor
     ) -> torch.Tensor:
-        """Whether the straight move start -> end [n, 2] crosses an obstacle at any fraction ``fr``."""
-        pts = start[:, None, :] + fr[None, :, None] * (end - start)[:, None, :]
-        return self._blocked(world.view(-1, 1), pts).any(dim=1)
+        """Whether the straight moves start -> end [n, ..., 2] of worlds ``world`` [n] cross an obstacle at any
+        fraction ``fr``."""
+        pts = start[..., None, :] + fr[:, None] * (end - start)[..., None, :]  # [n, ..., S, 2]
+        return self._blocked(world.view(-1, *([1] * (pts.dim() - 2))), pts).any(dim=-1)
 
     # ------------------------------------------------------------------ world generation
     def _layout(self, k: int) -> tuple[torch.Tensor, torch.Tensor]:
@@ -709,8 +710,7 @@ class UAVSearchTrackEnv(EnvBase):
         moves = (v * cfg.dt)[:, None, None, None] * torch.stack((torch.cos(th), torch.sin(th)), dim=-1)
         ends = pos[:, None, None, :] + moves.cumsum(dim=2)  # [n, C, H, 2]: p_{t+k}
         starts = torch.cat((pos[:, None, None, :].expand(-1, cand.shape[1], 1, -1), ends[:, :, :-1]), dim=2)
-        pts = starts[..., None, :] + self._uav_sub[:, None] * (ends - starts)[..., None, :]  # [n, C, H, S, 2]
-        blocked = self._blocked(self._worlds.view(n, 1, 1, 1), pts).any(dim=-1)  # [n, C, H]
+        blocked = self._path_blocked(self._worlds, starts, ends, self._uav_sub)  # [n, C, H]
         clear = (~blocked).long().cumprod(dim=2).sum(dim=2)  # [n, C]: steps before the arc's first hit
         gap = (cand - omega[:, None]).abs()
         gap = torch.where(clear == clear.max(dim=1, keepdim=True).values, gap, torch.inf)
@@ -725,8 +725,7 @@ class UAVSearchTrackEnv(EnvBase):
         if cfg.action_accel:  # v_{t+1} = v_t + a dt
             acc = action[:, 1].clamp(-cfg.accel_max, cfg.accel_max)
             v = (v + acc * cfg.dt).clamp(cfg.speed_range[0], cfg.speed_range[1])
-        if cfg.shield_horizon > 0:
-            omega = self.shielded_rate(old["uav_pos"], old["uav_theta"], v, omega)
+        omega = self.shielded_rate(old["uav_pos"], old["uav_theta"], v, omega)  # the commanded rate unless filtered
         theta = wrap_angle(old["uav_theta"] + omega * cfg.dt)  # theta_{t+1} = theta_t + omega dt
         heading = torch.stack((torch.cos(theta), torch.sin(theta)), dim=1)
         pos = old["uav_pos"] + (v * cfg.dt)[:, None] * heading
