@@ -56,6 +56,7 @@ ENV_BAD = {
     "k5": -1.0,
     "coverage_patch": "yes",
     "privileged_blocks": -1,
+    "privileged_coverage": "yes",
     "density_patch": 16,
     "map_bank": -1,
     "density_patch_span": 0.0,

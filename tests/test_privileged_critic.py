@@ -35,6 +35,33 @@ def test_privileged_obs_by_hand():
             assert float(got[7 + 4 * bx + by]) == pytest.approx(float(block.mean()) * m * m, rel=1e-4)
 
 
+def test_privileged_coverage_blocks_by_hand():
+    """env.privileged_coverage (session 25): after the Phi blocks, each block's share of never-seen cells."""
+    env = UAVSearchTrackEnv(num_envs=2, seed=5, privileged_blocks=3, privileged_coverage=True, max_steps=60)
+    plain = UAVSearchTrackEnv(num_envs=2, seed=5, privileged_blocks=3, max_steps=60)
+    assert env.observation_spec[PRIVILEGED].shape[-1] == 7 + 2 * 9
+    data = env.rollout(40, PriorPolicy(), break_when_any_done=False)
+    same = plain.rollout(40, PriorPolicy(), break_when_any_done=False)
+    got = data["next"][PRIVILEGED][:, -1]
+    assert torch.equal(got[:, : 7 + 9], same["next"][PRIVILEGED][:, -1])  # the Phi blocks are unchanged
+    m = env.config.size
+    side = math.ceil(m / 3)
+    for world in range(2):
+        maps = env.world_maps(world)
+        unseen = ~maps["covered"] & ~maps["obstacle"]
+        shares = [
+            float(unseen[bx * side : (bx + 1) * side, by * side : (by + 1) * side].mean())
+            for bx in range(3)
+            for by in range(3)
+        ]
+        assert got[world, 16:].tolist() == pytest.approx(shares, abs=1e-6)
+        assert 0.0 < min(shares) and max(shares) <= 1.0  # 40 steps leave unseen ground in every block
+    first = data["next"][PRIVILEGED][:, 0, 16:].sum(dim=1)
+    assert bool((got[:, 16:].sum(dim=1) < first).all())  # flying sees new ground: the never-seen shares fall
+    with pytest.raises(ValueError, match=r"^env.privileged_coverage=True: needs env.privileged_blocks"):
+        UAVSearchTrackEnv(num_envs=1, privileged_coverage=True)
+
+
 def test_privileged_obs_is_absent_by_default_and_bad_sizes_are_named():
     assert PRIVILEGED not in UAVSearchTrackEnv(num_envs=1, seed=0).reset().keys()
     with pytest.raises(ValueError, match=r"^env.privileged_blocks=17"):

@@ -69,6 +69,7 @@ class EnvConfig:
     sweep_skip_covered: float = 0.0  # q > 0 (session 22): the cursor skips waypoints whose lanes are >= q covered
     # --- beyond the paper (issue 12): what an asymmetric critic sees and the actor does not -------------
     privileged_blocks: int = 0  # > 0: emit privileged_obs (B x B block means of Phi, true target offset, pose, time)
+    privileged_coverage: bool = False  # session 25: privileged_obs also carries the B x B blocks' never-seen shares
     # --- beyond the paper (issue 12, session 5): the local information density in the actor's state -----
     density_patch: int = 0  # K > 0: emit density_obs, Phi sampled on a K x K grid in the UAV's body frame
     density_patch_span: float = 2.0  # the grid spans +- this many FOV radii ahead/behind and left/right
@@ -220,6 +221,10 @@ class EnvConfig:
             bad("sweep_skip_covered", "needs env.sweep_cue=true (it changes the sweep cue's cursor)")
         if not 0 <= number("privileged_blocks", integer=True) <= min(16, self.size):
             bad("privileged_blocks", f"must lie in [0, {min(16, self.size)}] (0: off)")
+        if not isinstance(self.privileged_coverage, bool):
+            bad("privileged_coverage", "must be true or false")
+        if self.privileged_coverage and self.privileged_blocks == 0:
+            bad("privileged_coverage", "needs env.privileged_blocks > 0 (it shares the privileged blocks)")
         if not 0 <= number("density_patch", integer=True) <= 15:
             bad("density_patch", "must lie in [0, 15] (0: off)")
         if number("density_patch_span") <= 0:

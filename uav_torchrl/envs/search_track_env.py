@@ -192,7 +192,8 @@ class UAVSearchTrackEnv(EnvBase):
         if cfg.density_patch > 0:
             self.observation_spec["density_obs"] = real(cfg.density_cells)
         if cfg.privileged_blocks > 0:
-            self.observation_spec["privileged_obs"] = real(PRIVILEGED_EXTRA + len(self._priv_pool) ** 2)
+            blocks = len(self._priv_pool) ** 2 * (2 if cfg.privileged_coverage else 1)
+            self.observation_spec["privileged_obs"] = real(PRIVILEGED_EXTRA + blocks)
         if cfg.action_accel:
             low = torch.tensor([-cfg.omega_max, -cfg.accel_max], device=dev).expand(n, 2)
         else:
@@ -602,11 +603,12 @@ class UAVSearchTrackEnv(EnvBase):
         return torch.cat((patch, torch.where(inside, seen.float(), torch.ones_like(v))), dim=1)
 
     def _privileged(self, st: dict[str, torch.Tensor]) -> torch.Tensor:
-        """privileged_obs [n, 7 + B^2] (beyond the paper, for an asymmetric critic): the true target's offset
-        in the UAV's heading frame / (M / 4), the UAV position / M, cos and sin of its heading, the elapsed
-        share of the episode t / T, and the B x B block means of the density Phi times the map area (1 where
-        Phi is uniform; Sec 3.2), everything the reward depends on that the actor's state leaves out."""
-        m, pool = self._m, self._priv_pool
+        """privileged_obs [n, 7 + B^2 (+ B^2)] (beyond the paper, for an asymmetric critic): the true target's
+        offset in the UAV's heading frame / (M / 4), the UAV position / M, cos and sin of its heading, the
+        elapsed share of the episode t / T, and the B x B block means of the density Phi times the map area (1
+        where Phi is uniform; Sec 3.2), everything the reward depends on that the actor's state leaves out;
+        with ``privileged_coverage`` then each block's share of never-seen cells (where r5 is still to earn)."""
+        m, pool, p = self._m, self._priv_pool, self._p
         theta = st["uav_theta"]
         c, s = torch.cos(theta), torch.sin(theta)
         d = st["tgt_pos"] - st["uav_pos"]
@@ -614,7 +616,11 @@ class UAVSearchTrackEnv(EnvBase):
         blocks = torch.einsum("ax,nxy,by->nab", pool, self._info.density(), pool).flatten(1) * self._info.area
         t = (st["step"].float() / self.config.max_steps)[:, None]
         pose = torch.cat((st["uav_pos"] / m, c[:, None], s[:, None], t), dim=1)
-        return torch.cat((body, pose, blocks.float()), dim=1)
+        out = [body, pose, blocks.float()]
+        if self.config.privileged_coverage:  # obstacle cells carry the covered bit, so they count as seen
+            unseen = ((self._cells[:, p : p + m, p : p + m] & _COVERED) == 0).double()
+            out.append(torch.einsum("ax,nxy,by->nab", pool, unseen, pool).flatten(1).float())
+        return torch.cat(out, dim=1)
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
         n, dev = self.num_envs, self.device
