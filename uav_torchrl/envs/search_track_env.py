@@ -282,14 +282,24 @@ class UAVSearchTrackEnv(EnvBase):
         pool = pool / pool.sum(dim=1, keepdim=True)
         return pool, pool.float() @ torch.arange(m, device=dev, dtype=torch.float32)
 
+    @staticmethod
+    def _pool_blocks(pool: torch.Tensor, grid: torch.Tensor) -> torch.Tensor:
+        """Block means [n, B, B] of a per-world grid [n, M, M] under the averaging matrix ``pool`` [B, M]."""
+        return torch.einsum("ax,nxy,by->nab", pool, grid, pool)
+
+    def _interior(self) -> torch.Tensor:
+        """The map's M x M cell flags [n, M, M] without the padding border (a view of ``_cells``)."""
+        p, m = self._p, self._m
+        return self._cells[:, p : p + m, p : p + m]
+
     def _search_bearing(self, pos: torch.Tensor, theta: torch.Tensor) -> torch.Tensor:
         """phi_s [n, 1] (beyond the paper): bearing, relative to the heading, to the centre of the block
         minimising mean(Phi) * A + w * distance / M over its obstacle-free cells, i.e. the least recently
         seen reachable area nearby (Phi is high where the FOV has recently been, Sec 3.2)."""
-        cfg, pool, c, p, m = self.config, self._block_pool, self._block_centre, self._p, self._m
-        free = ((self._cells[:, p : p + m, p : p + m] & _OBSTACLE) == 0).double()  # obstacle cells are never reached
-        share = torch.einsum("ax,nxy,by->nab", pool, free, pool)
-        dens = torch.einsum("ax,nxy,by->nab", pool, self._info.density() * free, pool)
+        cfg, pool, c = self.config, self._block_pool, self._block_centre
+        free = ((self._interior() & _OBSTACLE) == 0).double()  # obstacle cells are never reached
+        share = self._pool_blocks(pool, free)
+        dens = self._pool_blocks(pool, self._info.density() * free)
         blocks = torch.where(share > 0, dens / share.clamp(min=1e-12), math.inf).float() * self._info.area
         dx = c[None, :, None] - pos[:, 0, None, None]  # [n, B, 1]
         dy = c[None, None, :] - pos[:, 1, None, None]  # [n, 1, B]
@@ -608,18 +618,18 @@ class UAVSearchTrackEnv(EnvBase):
         elapsed share of the episode t / T, and the B x B block means of the density Phi times the map area (1
         where Phi is uniform; Sec 3.2), everything the reward depends on that the actor's state leaves out;
         with ``privileged_coverage`` then each block's share of never-seen cells (where r5 is still to earn)."""
-        m, pool, p = self._m, self._priv_pool, self._p
+        m, pool = self._m, self._priv_pool
         theta = st["uav_theta"]
         c, s = torch.cos(theta), torch.sin(theta)
         d = st["tgt_pos"] - st["uav_pos"]
         body = torch.stack((c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]), dim=1) / (m / 4)
-        blocks = torch.einsum("ax,nxy,by->nab", pool, self._info.density(), pool).flatten(1) * self._info.area
+        blocks = self._pool_blocks(pool, self._info.density()).flatten(1) * self._info.area
         t = (st["step"].float() / self.config.max_steps)[:, None]
         pose = torch.cat((st["uav_pos"] / m, c[:, None], s[:, None], t), dim=1)
         out = [body, pose, blocks.float()]
         if self.config.privileged_coverage:  # obstacle cells carry the covered bit, so they count as seen
-            unseen = ((self._cells[:, p : p + m, p : p + m] & _COVERED) == 0).double()
-            out.append(torch.einsum("ax,nxy,by->nab", pool, unseen, pool).flatten(1).float())
+            unseen = ((self._interior() & _COVERED) == 0).double()
+            out.append(self._pool_blocks(pool, unseen).flatten(1).float())
         return torch.cat(out, dim=1)
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
