@@ -314,3 +314,24 @@ def test_collision_mode_and_corner_traps_by_hand():
     assert m["collision_flip"].tolist() == [1.0, 0.0, 0.0, 0.0]
     assert m["collision_mode"][0] == 1 and m["collision_mode"][1] == 0 and m["collision_mode"][3] == 2
     assert m["collision_mode"][2].isnan()
+
+
+def test_an_agent_trained_inside_the_filter_is_named_when_flown_without_it(tmp_path):
+    """env.shield_horizon is a dynamics key, not an observed one: the evaluation keeps its own value and says so."""
+    from test_train import cfg_for
+
+    from uav_torchrl.algos import agent_from_checkpoint
+    from uav_torchrl.envs import EnvConfig
+    from uav_torchrl.train import train
+
+    over = {"episodes": 1, "env.max_steps": 20, "warmup_frames": 10, "batch_size": 8, "frames_per_batch": 10}
+    over |= {"eval_every": 0, "final_eval_episodes": 0, "progress": False, "env.shield_horizon": 2}
+    train(cfg_for(**over), tmp_path)
+    ck = str(tmp_path / "checkpoint.pt")
+    without = EnvConfig(max_steps=20)
+    agent = agent_from_checkpoint(ck, without)
+    assert agent.dynamics_env == {"shield_horizon": 2}
+    assert agent.dynamics_notes(without) == [
+        "note: the agent was trained with env.shield_horizon=2; this evaluation flies env.shield_horizon=0"
+    ]
+    assert agent.dynamics_notes(EnvConfig(max_steps=20, shield_horizon=2)) == []

@@ -261,6 +261,8 @@ def main(cfg: DictConfig) -> dict[str, Any]:
     name = "checkpoint" if cfg.get("checkpoint") else str(cfg.policy)
     hold = int(cfg.get("hold_prior", 0))
     agent = agent_from_checkpoint(str(cfg.checkpoint), env_config, hold) if cfg.get("checkpoint") else None
+    for note in agent.dynamics_notes(env_config) if agent is not None else []:
+        print(note)
     device = resolve_device("device", cfg.get("device", "cpu"))
     summary, data = evaluate_policy(
         name,

@@ -32,6 +32,10 @@ OBSERVED_ENV_KEYS = (
     "coverage_patch",
     "obstacle_bearing_power",
 )
+#: env keys that change what the UAV flies, not what the actor observes: an evaluation keeps its own values and
+#: names any that differ from the training env's (a run trained inside the safety filter is flown without it unless
+#: ``env.shield_horizon`` is given)
+DYNAMICS_ENV_KEYS = ("shield_horizon",)
 
 
 def save_checkpoint(path: Path, state: dict[str, Any]) -> None:
@@ -118,10 +122,20 @@ class TrainedAgent:
     predictor_state: Mapping[str, Any] | None = None
     observed_env: Mapping[str, Any] | None = None  # OBSERVED_ENV_KEYS of the training env
     algo: Mapping[str, Any] | None = None  # the checkpoint's algo keys as trained (its start is built from them)
+    dynamics_env: Mapping[str, Any] | None = None  # DYNAMICS_ENV_KEYS of the training env
 
     def env_config(self, env_config: EnvConfig) -> EnvConfig:
         """``env_config`` with the training env's observation keys (the search cue), so the state fits the actor."""
         return EnvConfig.from_any(env_config, **dict(self.observed_env or {}))
+
+    def dynamics_notes(self, env_config: EnvConfig) -> list[str]:
+        """One line per DYNAMICS_ENV_KEYS value of the training env that ``env_config`` does not share."""
+        trained = dict(self.dynamics_env or {})
+        return [
+            f"note: the agent was trained with env.{k}={v!r}; this evaluation flies env.{k}={getattr(env_config, k)!r}"
+            for k, v in trained.items()
+            if getattr(env_config, k) != v
+        ]
 
     def wrap(self, env: UAVSearchTrackEnv) -> EnvBase:
         """``env`` with the GP fill transform when the agent was trained with it (learning off)."""
@@ -176,4 +190,5 @@ def agent_from_state(state: Mapping[str, Any], path: str, env_config: EnvConfig,
     except RuntimeError as err:
         raise ValueError(f"checkpoint={path!r}: the actor does not fit this env ({err})") from err
     predict = cfg["predict"] if state.get("predictor") is not None else None
-    return TrainedAgent(actor, cfg["state"], predict, state.get("predictor"), observed, trained_algo)
+    dynamics = {k: getattr(trained_env, k) for k in DYNAMICS_ENV_KEYS}
+    return TrainedAgent(actor, cfg["state"], predict, state.get("predictor"), observed, trained_algo, dynamics)
