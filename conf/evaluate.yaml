@@ -15,6 +15,7 @@ video: 0                # episode videos of the first this many worlds (needs th
 video_format: mp4       # mp4 (imageio-ffmpeg) | gif (Pillow)
 progress: true          # tqdm progress bar
 hold_prior: 0           # beyond the paper, kbddpg checkpoint: fly the prior while the target is known and K steps after it was last seen (0 = as trained)
+actor_weights: auto     # with a checkpoint: auto (its weight average where trained with algo.actor_average > 0, else its last actor) | last | average
 compare_start: false    # with a kbddpg checkpoint: also fly its start (the prior behind its GP), paired (before_after.json)
 device: cpu             # cpu | cuda | cuda:N | auto (CUDA when present): env and actor run there
 hydra:

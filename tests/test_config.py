@@ -141,6 +141,8 @@ def test_every_algo_yaml_key_has_a_check():
         ("loss", "sac"),
         ("policy_delay", 0),
         ("prior_weight", -1.0),
+        ("actor_average", 1.0),
+        ("actor_average", -0.1),
         ("demo_ratio", 2.0),
         ("demo_ratio", 1.0),
         ("bc_weight", -1.0),

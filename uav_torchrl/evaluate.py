@@ -20,6 +20,7 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from uav_torchrl.algos import TrainedAgent, agent_from_checkpoint
+from uav_torchrl.algos.checkpoint import ACTOR_WEIGHTS
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.episodes import EPISODE_METRICS, run_batch
 from uav_torchrl.files import atomic_write, write_json
@@ -240,6 +241,7 @@ EVALUATE_KEYS = {
     "video_format": choice(*VIDEO_FORMATS),
     "device": device,
     "compare_start": boolean,
+    "actor_weights": choice(*ACTOR_WEIGHTS),
 }
 
 
@@ -250,6 +252,8 @@ def validate(cfg: DictConfig) -> None:
         raise ValueError("compare_start=True: needs checkpoint=PATH (a kbddpg training checkpoint)")
     if cfg.get("hold_prior") and not cfg.get("checkpoint"):
         raise ValueError(f"hold_prior={cfg.hold_prior}: needs checkpoint=PATH (a kbddpg training checkpoint)")
+    if cfg.get("actor_weights", "auto") != "auto" and not cfg.get("checkpoint"):
+        raise ValueError(f"actor_weights={cfg.actor_weights}: needs checkpoint=PATH (a training checkpoint)")
 
 
 @hydra.main(version_base=None, config_path=CONF_DIR, config_name="evaluate")
@@ -260,7 +264,8 @@ def main(cfg: DictConfig) -> dict[str, Any]:
     env_config = EnvConfig.from_any(cfg.env)
     name = "checkpoint" if cfg.get("checkpoint") else str(cfg.policy)
     hold = int(cfg.get("hold_prior", 0))
-    agent = agent_from_checkpoint(str(cfg.checkpoint), env_config, hold) if cfg.get("checkpoint") else None
+    weights = str(cfg.get("actor_weights", "auto"))
+    agent = agent_from_checkpoint(str(cfg.checkpoint), env_config, hold, weights) if cfg.get("checkpoint") else None
     for note in agent.dynamics_notes(env_config) if agent is not None else []:
         print(note)
     device = resolve_device("device", cfg.get("device", "cpu"))

@@ -37,6 +37,7 @@ from uav_torchrl.algos import (
     make_exploration,
     save_checkpoint,
 )
+from uav_torchrl.algos.averaging import make_average, update_average
 from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT, buffer_state, load_buffer_state
 from uav_torchrl.algos.diagnostics import DIAGNOSTIC_FIELDS, held_out_diagnostics
 from uav_torchrl.algos.factory import (
@@ -330,11 +331,18 @@ class Run:
     started: float = 0.0  # perf_counter() when this process's training loop began
     policy_clock: Any = None  # _Stopwatch on the exploration policy, from policy_before on
     logger: Any = None
+    average: torch.nn.Module | None = None  # algo.actor_average > 0: the EMA of the actor's weights (algos.averaging)
     store_anchor: bool = False  # pi0(s) goes into the buffer (KbDDPG's prior anchor; not in older resumed buffers)
 
     @property
     def algo(self) -> DictConfig:
         return self.cfg.algo
+
+    @property
+    def product(self) -> torch.nn.Module:
+        """The actor the run hands on (periodic and final evaluations, checkpoint agent): the averaged one when
+        ``algo.actor_average`` > 0, else the last."""
+        return self.average if self.average is not None else self.actor
 
     def wall(self) -> float:
         """Training wall seconds so far, the resumed-from run's included."""
@@ -374,10 +382,12 @@ def build_run(cfg: DictConfig, out: Path) -> Run:
         buffer = TensorDictReplayBuffer(
             storage=LazyTensorStorage(int(cfg.buffer_size), device=device), batch_size=int(cfg.batch_size) - n_demo
         )
-    return Run(
+    run = Run(
         cfg, out, env_config, config, fill, env, actor, critic, start_actor, loss, updater, explore,
         opt_actor, opt_critic, buffer, demos, n_demo,
     )  # fmt: skip
+    run.average = make_average(actor, float(algo.get("actor_average", 0.0)))
+    return run
 
 
 def restore(run: Run, path: str) -> dict[str, Any]:
@@ -393,6 +403,8 @@ def restore(run: Run, path: str) -> dict[str, Any]:
         if run.demos is not None:
             load_buffer_state(run.demos, state["demos"])
         run.explore[1].load_state_dict(state["noise"])
+        if run.average is not None:
+            run.average.load_state_dict(state["actor_average"])
         if run.fill is not None:
             run.fill.predictor.load_state_dict(state["predictor"])
             state["gp_dataset"] = AccelerationDataset.from_state_dict(state["gp_data"])
@@ -430,6 +442,7 @@ def save_run(run: Run) -> None:
             "frames": run.frames,
             "updates": run.updates,
             "actor": run.actor.state_dict(),
+            "actor_average": run.average.state_dict() if run.average is not None else None,
             "loss": run.loss.state_dict(),
             "opt_actor": run.opt_actor.state_dict(),
             "opt_critic": run.opt_critic.state_dict(),
@@ -481,7 +494,7 @@ def evaluate_now(run: Run) -> None:
     t0 = time.perf_counter()
     cfg, fill, logger, step = run.cfg, run.fill, run.logger, len(run.rows)
     gp = fill.predictor.state_dict() if fill is not None else None
-    agent = TrainedAgent(run.actor, run.config["state"], run.config["predict"], gp)
+    agent = TrainedAgent(run.product, run.config["state"], run.config["predict"], gp)
     summary, _ = evaluate_policy(
         "trained", run.env_config, int(cfg.eval_episodes), suite_seed=int(cfg.eval_suite_seed), agent=agent
     )
@@ -492,7 +505,7 @@ def evaluate_now(run: Run) -> None:
             logger.log_scalar(f"eval/{k}", row[k], step=step)
     sync_critic(run.loss, run.critic)
     diag = held_out_diagnostics(
-        run.actor,
+        run.product,
         run.critic,
         agent,
         run.env_config,
@@ -547,6 +560,8 @@ def update_round(run: Run, new_frames: int) -> None:
             anchor=run.start_actor,
             anchor_weight=float(algo.get("prior_weight", 0.0)),
         )
+        if run.average is not None:
+            update_average(run.average, run.actor, float(algo.actor_average))
         run.losses = {k: result[k] for k in ("loss_value", "loss_actor")}
         for k in UPDATE_DIAGNOSTICS:
             run.diag_sum[k] += result[k]
@@ -593,7 +608,7 @@ def finish(run: Run) -> None:
     wall, policy_seconds = run.wall(), run.policy_clock.seconds
     save_run(run)
     sync_critic(run.loss, run.critic)
-    for name, module in (("actor.pt", run.actor), ("critic.pt", run.critic)):
+    for name, module in (("actor.pt", run.product), ("critic.pt", run.critic)):
         atomic_torch_save(module.state_dict(), out / name)
     env_s = clock["collect_s"] - policy_seconds
     timing = {
@@ -611,7 +626,9 @@ def finish(run: Run) -> None:
     plot_training(run.rows, out / "training.png", str(run.algo.name))
     if int(cfg.final_eval_episodes):  # the same (final) GP predictor behind both: only the actor differs
         gp = run.fill.predictor.state_dict() if run.fill is not None else None
-        agents = [TrainedAgent(a, run.config["state"], run.config["predict"], gp) for a in (run.start_actor, run.actor)]
+        agents = [
+            TrainedAgent(a, run.config["state"], run.config["predict"], gp) for a in (run.start_actor, run.product)
+        ]
         result = compare_to_start(*agents, run.env_config, int(cfg.final_eval_episodes), int(cfg.eval_suite_seed))
         write_json(out / "before_after.json", result)
 

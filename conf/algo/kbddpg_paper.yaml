@@ -29,3 +29,4 @@ n_step: 1                    # critic TD target over n steps (paper: 1-step DDPG
 policy_noise: 0.2            # td3 only: target policy smoothing noise (rad/step) ...
 noise_clip: 0.5              # ... clipped at this
 prior_weight: 0.0            # > 0: actor loss -Q/mean|Q| + w * mean (pi - pi_start)^2, pi_start = the starting actor (KbDDPG: the prior)
+actor_average: 0.0           # > 0 (beyond the paper): the run hands on an EMA of the actor weights, decay per update (0.9998: ~5,000 updates)

@@ -87,7 +87,12 @@ ADDED_KEYS = {
     "predict.fallback_steps": 0,
     "env.map_bank": 0,
     "env.obstacle_bearing_power": 0.0,
+    "algo.actor_average": 0.0,
 }
+#: which of a checkpoint's actors an evaluation flies (evaluate's ``actor_weights``): ``auto`` the run's product (the
+#: weight average where ``algo.actor_average`` > 0 kept one, else the last actor), ``last`` the last actor, ``average``
+#: the average (an error where the run kept none)
+ACTOR_WEIGHTS = ("auto", "last", "average")
 
 
 def _first_difference(prefix: str, saved: Any, now: Any) -> tuple[str, Any, Any] | None:
@@ -153,18 +158,35 @@ class TrainedAgent:
         return TensorDictSequential(transforms, self.actor)
 
 
-def agent_from_checkpoint(path: str, env_config: EnvConfig, hold_prior: int = 0) -> TrainedAgent:
+def agent_from_checkpoint(
+    path: str, env_config: EnvConfig, hold_prior: int = 0, actor_weights: str = "auto"
+) -> TrainedAgent:
     """The trained agent of a training checkpoint; one ValueError naming ``checkpoint`` if it does not fit.
 
     ``hold_prior`` = K > 0 (beyond the paper; KbDDPG only) flies the prior instead of the trained actor while the
     target is known and for K steps after it was last seen: ``algo.correction_gate=target state.flag_hold=K``
     applied to the trained weights at evaluation time (docs/learning.md, fourth round); an agent trained with
     ``correction_gate=target_or_obstacle`` keeps its obstacle gate. K >= max_steps holds the prior from the first
-    sighting to the episode's end."""
-    return agent_from_state(load_checkpoint(path, None, key="checkpoint"), path, env_config, hold_prior)
+    sighting to the episode's end. ``actor_weights``: one of :data:`ACTOR_WEIGHTS`."""
+    state = load_checkpoint(path, None, key="checkpoint")
+    return agent_from_state(state, path, env_config, hold_prior, actor_weights)
 
 
-def agent_from_state(state: Mapping[str, Any], path: str, env_config: EnvConfig, hold_prior: int = 0) -> TrainedAgent:
+def actor_state(state: Mapping[str, Any], path: str, actor_weights: str = "auto") -> Mapping[str, Any]:
+    """The actor weights of a checkpoint that ``actor_weights`` (:data:`ACTOR_WEIGHTS`) names."""
+    average = state.get("actor_average")
+    if actor_weights not in ACTOR_WEIGHTS:
+        raise ValueError(f"actor_weights={actor_weights!r}: expected one of {ACTOR_WEIGHTS}")
+    if actor_weights == "average" and average is None:
+        raise ValueError(
+            f"actor_weights='average': checkpoint={path!r} kept no weight average (trained with algo.actor_average=0)"
+        )
+    return state["actor"] if actor_weights == "last" or average is None else average
+
+
+def agent_from_state(
+    state: Mapping[str, Any], path: str, env_config: EnvConfig, hold_prior: int = 0, actor_weights: str = "auto"
+) -> TrainedAgent:
     """:func:`agent_from_checkpoint` of a checkpoint already read by ``load_checkpoint`` (``path`` names it in
     errors): callers that also need its critic or log read the file once."""
     from uav_torchrl.algos.factory import make_actor, make_env
@@ -185,8 +207,9 @@ def agent_from_state(state: Mapping[str, Any], path: str, env_config: EnvConfig,
     observed = {k: getattr(trained_env, k) for k in OBSERVED_ENV_KEYS}
     env = make_env(EnvConfig.from_any(env_config, **observed), cfg["state"], num_envs=1, seed=0)  # specs only
     actor = make_actor(cfg["algo"], env)
+    weights = actor_state(state, path, actor_weights)
     try:
-        actor.load_state_dict(state["actor"])
+        actor.load_state_dict(weights)
     except RuntimeError as err:
         raise ValueError(f"checkpoint={path!r}: the actor does not fit this env ({err})") from err
     predict = cfg["predict"] if state.get("predictor") is not None else None

@@ -38,6 +38,7 @@ ALGO_KEYS: dict[str, Check] = {
     "policy_noise": number(0),
     "noise_clip": number(0),
     "prior_weight": number(0, 1e6),
+    "actor_average": number(0, 1, hi_open=True),
     "avoid_first_range": number(0),
     "demo_episodes": integer(1),
     "demo_ratio": number(0, 1, lo_open=True, hi_open=True),
