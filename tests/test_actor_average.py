@@ -56,7 +56,7 @@ TINY = {
 
 
 def _run(path, decay: float, episodes: int = 3, **over):
-    train(cfg_for(**TINY, **{"algo.actor_average": decay, "episodes": episodes}, **over), path)
+    train(cfg_for(**{**TINY, "algo.actor_average": decay, "episodes": episodes, **over}), path)
     return load_checkpoint(path / "checkpoint.pt", "kbddpg")
 
 
@@ -71,8 +71,9 @@ def _same(a, b) -> bool:
 
 
 def test_averaging_leaves_training_alone_and_the_checkpoint_flies_the_average(tmp_path):
-    plain = _run(tmp_path / "plain", 0.0)
-    averaged = _run(tmp_path / "avg", 0.9)
+    evals = {"eval_every": 1, "eval_episodes": 2}  # the periodic evaluation flies the average: no effect either
+    plain = _run(tmp_path / "plain", 0.0, **evals)
+    averaged = _run(tmp_path / "avg", 0.9, **evals)
     assert plain["actor_average"] is None
     # the last actor is the same with or without the average: training never reads it
     assert _same(plain["actor"], averaged["actor"])
