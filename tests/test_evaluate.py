@@ -316,7 +316,7 @@ def test_collision_mode_and_corner_traps_by_hand():
     assert m["collision_mode"][2].isnan()
 
 
-def test_an_agent_trained_inside_the_filter_is_named_when_flown_without_it(tmp_path):
+def test_an_agent_trained_inside_the_filter_is_named_when_flown_without_it(tmp_path, capsys):
     """env.shield_horizon is a dynamics key, not an observed one: the evaluation keeps its own value and says so."""
     from test_train import cfg_for
 
@@ -335,3 +335,11 @@ def test_an_agent_trained_inside_the_filter_is_named_when_flown_without_it(tmp_p
         "note: the agent was trained with env.shield_horizon=2; this evaluation flies env.shield_horizon=0"
     ]
     assert agent.dynamics_notes(EnvConfig(max_steps=20, shield_horizon=2)) == []
+    # the experiments evaluate a checkpoint through evaluate_policy: it names the difference too
+    from uav_torchrl.evaluate import evaluate_policy
+
+    capsys.readouterr()
+    evaluate_policy("checkpoint", without, episodes=1, checkpoint=ck)
+    assert "note: the agent was trained with env.shield_horizon=2" in capsys.readouterr().out
+    evaluate_policy("checkpoint", EnvConfig(max_steps=20, shield_horizon=2), episodes=1, checkpoint=ck)
+    assert "note:" not in capsys.readouterr().out

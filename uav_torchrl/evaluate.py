@@ -77,8 +77,10 @@ def evaluate_policy(
     EVALUATE_KEYS["k_p"]("k_p", k_p)
     # a bad checkpoint or an unknown name fails before any work; a trained actor is stateless and
     # loaded once, the named baselines are built per batch (the random walk is seeded per batch)
-    if checkpoint is not None:
+    if checkpoint is not None:  # the experiments' path: name a training filter this evaluation does not fly
         agent = agent_from_checkpoint(checkpoint, env_config)
+        for note in agent.dynamics_notes(env_config):
+            print(note)
     if device is None:  # a trained agent runs where its actor is (training's own device); baselines on the CPU
         tensors = itertools.chain(agent.actor.parameters(), agent.actor.buffers()) if agent is not None else iter(())
         device = next((t.device for t in tensors), torch.device("cpu"))
