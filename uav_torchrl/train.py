@@ -3,7 +3,8 @@
 One readable loop: collect ``frames_per_batch`` steps with the exploring actor (TorchRL ``Collector``),
 store them in a uniform replay buffer, do one DDPG update per collected step (critic, then actor, then
 the soft target update), and log one CSV row per finished episode. Writes ``episodes.csv``, the final
-``actor.pt`` / ``critic.pt`` and a Figure 11/12-style ``training.png`` to the Hydra output folder.
+``actor.pt`` (the weight average with ``algo.actor_average`` > 0) / ``critic.pt`` and a Figure 11/12-style
+``training.png`` to the Hydra output folder.
 """
 
 from __future__ import annotations
