@@ -36,7 +36,7 @@ def test_the_average_follows_the_recursion_by_hand():
     torch.testing.assert_close(actor.weight.detach(), torch.tensor([[3.0, 2.0]]))
 
 
-#: a tiny KbDDPG run whose actor trains from the start; no GP and no evaluation (nothing else draws random numbers)
+#: a tiny KbDDPG run whose actor trains from the start; no GP and no evaluation unless a test adds them
 TINY = {
     "env.max_steps": 20,
     "env.size": 200,
