@@ -49,6 +49,7 @@ ENV_BAD = {
     "compile_fov": "fast",
     "search_block": -1,
     "search_distance_weight": -0.3,
+    "search_score": "recent",
     "sweep_cue": "yes",
     "sweep_until": "never",
     "sweep_from_step": -1,

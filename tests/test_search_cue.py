@@ -10,13 +10,17 @@ from conftest import empty_env, flag_inputs
 
 from uav_torchrl.algos.checkpoint import TrainedAgent
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
+from uav_torchrl.envs.fov import COVERED
 from uav_torchrl.transforms import PolicyObservation, feature_names_for, state_feature_names
 
 
 def brute_force_bearing(env: UAVSearchTrackEnv, world: int, pos, theta: float) -> float:
-    """Loop over blocks: mean density on obstacle-free cells * A + w * distance / M, argmin, clamped centre."""
+    """Loop over blocks: mean density on obstacle-free cells * A (``search_score=unseen``: the share of them ever
+    seen) + w * distance / M, argmin, clamped centre."""
     cfg, maps = env.config, env.world_maps(world)
     dens, free = maps["density"], ~maps["obstacle"]
+    if cfg.search_score == "unseen":  # divided by A below: the score is the plain seen share
+        dens = maps["covered"].astype(float) / (cfg.size * cfg.size)
     m, b = cfg.size, cfg.search_block
     best, goal = math.inf, None
     for i0 in range(0, m, b):
@@ -36,7 +40,15 @@ def brute_force_bearing(env: UAVSearchTrackEnv, world: int, pos, theta: float) -
     return math.atan2(math.sin(a), math.cos(a))
 
 
-@pytest.mark.parametrize("kw", [dict(), dict(num_obstacles=3, search_block=13, size=90)])
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(),
+        dict(num_obstacles=3, search_block=13, size=90),
+        dict(search_score="unseen"),
+        dict(num_obstacles=3, search_block=13, size=90, search_score="unseen"),
+    ],
+)
 def test_search_bearing_matches_a_brute_force_block_search(kw):
     env = UAVSearchTrackEnv(num_envs=3, seed=4, **{"search_block": 20, "size": 100, **kw})
     td = env.reset()
@@ -58,6 +70,25 @@ def test_search_cue_is_off_by_default_and_validated():
             EnvConfig(search_block=bad, size=125).validate()
     with pytest.raises(ValueError, match="env.search_distance_weight"):
         EnvConfig(search_distance_weight=-1.0).validate()
+    with pytest.raises(ValueError, match="env.search_score"):
+        EnvConfig(search_block=20, search_score="recent").validate()
+    with pytest.raises(ValueError, match="env.search_score.*search_block"):
+        EnvConfig(search_score="unseen").validate()
+
+
+def test_unseen_score_aims_at_never_seen_ground():
+    """With every block but one seen, the unseen score points at that block wherever the density says."""
+    env = UAVSearchTrackEnv(num_envs=1, seed=1, size=100, num_obstacles=0, search_block=50, search_score="unseen")
+    td = env.reset()
+    p = env._p
+    env._cells[0, p : p + 100, p : p + 100] |= COVERED  # everything seen ...
+    env._cells[0, p + 50 : p + 100, p + 50 : p + 100] &= ~COVERED  # ... but the block x, y >= 50
+    pos = td["uav_position"][0]
+    theta = float(td["uav_heading"][0, 0])
+    got = float(env._search_bearing(pos[None], torch.tensor([theta]))[0, 0])
+    gx = gy = 74.5  # the block's centre (inside [R, M - 1 - R], so not clamped)
+    want = math.atan2(gy - float(pos[1]), gx - float(pos[0])) - theta
+    assert got == pytest.approx(math.atan2(math.sin(want), math.cos(want)), abs=1e-4)
 
 
 def test_policy_observation_gates_phi_s_to_free_flight():

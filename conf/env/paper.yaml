@@ -40,6 +40,7 @@ map_bank: 0              # > 0: draw this many maps (obstacles, occlusions) once
 # beyond the paper (issue 12, docs/learning.md): a search cue from the information density; 0 = off (the paper)
 search_block: 0          # > 0: emit search_obs = bearing phi_s to the least-visited block of this side (cells)
 search_distance_weight: 0.3  # block score: mean density / uniform + this * distance / size
+search_score: density    # beyond the paper (session 28): unseen = score a block by its seen-ever share instead of its density
 sweep_cue: false         # beyond the paper (session 16): true = emit search_obs as the bearing phi_s to the coverage planner's current waypoint
 sweep_until: always      # with sweep_cue (session 17): first_sighting = the cue is 0 once the target has been seen this episode
 sweep_from_step: 0       # with sweep_cue (session 22): T > 0 = the cue is 0 before step T, the sweep restarts at step T

@@ -23,6 +23,7 @@ CONFIG_SECTIONS = ("algo", "env", "state", "predict")
 OBSERVED_ENV_KEYS = (
     "search_block",
     "search_distance_weight",
+    "search_score",
     "sweep_cue",
     "sweep_until",
     "sweep_from_step",
@@ -88,6 +89,7 @@ ADDED_KEYS = {
     "env.map_bank": 0,
     "env.obstacle_bearing_power": 0.0,
     "algo.actor_average": 0.0,
+    "env.search_score": "density",
 }
 #: which of a checkpoint's actors an evaluation flies (evaluate's ``actor_weights``): ``auto`` the run's product (the
 #: weight average where ``algo.actor_average`` > 0 kept one, else the last actor), ``last`` the last actor, ``average``

@@ -15,6 +15,8 @@ from typing import Any
 
 #: when the sweep cue (``env.sweep_cue``) stops speaking: never, or once the target has been seen this episode
 SWEEP_UNTIL = ("always", "first_sighting")
+#: what the search cue's block score (``env.search_block``) reads: Phi (recently seen) or the never-seen share
+SEARCH_SCORES = ("density", "unseen")
 
 
 def _default_target_controls() -> list[list[float]]:
@@ -63,6 +65,7 @@ class EnvConfig:
     # --- beyond the paper (issue 12): a search cue read from the information density --------------
     search_block: int = 0  # > 0: emit search_obs, the bearing to the least-visited block of this side (cells)
     search_distance_weight: float = 0.3  # block score: mean density / uniform + this * distance / M
+    search_score: str = "density"  # session 28: "unseen" scores a block by its seen-ever share (1 - never-seen share)
     sweep_cue: bool = False  # true: emit search_obs, the bearing to the coverage sweep's current waypoint (session 16)
     sweep_until: str = "always"  # "first_sighting": the sweep cue is 0 once the target has been seen this episode
     sweep_from_step: int = 0  # T > 0 (session 22): the sweep cue is 0 before step T; at step T the sweep restarts
@@ -203,6 +206,10 @@ class EnvConfig:
             bad("search_block", f"must lie in [0, size = {self.size}] (0: off)")
         if number("search_distance_weight") < 0:
             bad("search_distance_weight", "must be non-negative")
+        if self.search_score not in SEARCH_SCORES:
+            bad("search_score", f"must be one of {SEARCH_SCORES}")
+        if self.search_score != "density" and self.search_block == 0:
+            bad("search_score", "needs env.search_block > 0 (it scores the search cue's blocks)")
         if not isinstance(self.sweep_cue, bool):
             bad("sweep_cue", "must be true or false")
         if self.sweep_cue and self.search_block > 0:

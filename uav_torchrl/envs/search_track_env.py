@@ -295,12 +295,19 @@ class UAVSearchTrackEnv(EnvBase):
     def _search_bearing(self, pos: torch.Tensor, theta: torch.Tensor) -> torch.Tensor:
         """phi_s [n, 1] (beyond the paper): bearing, relative to the heading, to the centre of the block
         minimising mean(Phi) * A + w * distance / M over its obstacle-free cells, i.e. the least recently
-        seen reachable area nearby (Phi is high where the FOV has recently been, Sec 3.2)."""
+        seen reachable area nearby (Phi is high where the FOV has recently been, Sec 3.2); with
+        ``search_score=unseen`` the mean of the seen-ever flags replaces mean(Phi) * A: the nearest block
+        with ground never seen, where the coverage reward r5 is still to earn."""
         cfg, pool, c = self.config, self._block_pool, self._block_centre
-        free = ((self._interior() & _OBSTACLE) == 0).double()  # obstacle cells are never reached
+        cells = self._interior()
+        free = ((cells & _OBSTACLE) == 0).double()  # obstacle cells are never reached
         share = self._pool_blocks(pool, free)
-        dens = self._pool_blocks(pool, self._info.density() * free)
-        blocks = torch.where(share > 0, dens / share.clamp(min=1e-12), math.inf).float() * self._info.area
+        unseen = cfg.search_score == "unseen"
+        score = ((cells & _COVERED) != 0).double() if unseen else self._info.density()  # seen-ever share or Phi
+        mean = self._pool_blocks(pool, score * free)
+        blocks = torch.where(share > 0, mean / share.clamp(min=1e-12), math.inf).float()
+        if not unseen:
+            blocks = blocks * self._info.area
         dx = c[None, :, None] - pos[:, 0, None, None]  # [n, B, 1]
         dy = c[None, None, :] - pos[:, 1, None, None]  # [n, 1, B]
         dist = (dx * dx + dy * dy).sqrt()  # [n, B, B]
