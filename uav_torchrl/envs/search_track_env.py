@@ -302,11 +302,11 @@ class UAVSearchTrackEnv(EnvBase):
         cells = self._interior()
         free = ((cells & _OBSTACLE) == 0).double()  # obstacle cells are never reached
         share = self._pool_blocks(pool, free)
-        unseen = cfg.search_score == "unseen"
-        score = ((cells & _COVERED) != 0).double() if unseen else self._info.density()  # seen-ever share or Phi
+        by_seen = cfg.search_score == "unseen"  # score a block by its seen-ever share (low where ground is new)
+        score = ((cells & _COVERED) != 0).double() if by_seen else self._info.density()
         mean = self._pool_blocks(pool, score * free)
         blocks = torch.where(share > 0, mean / share.clamp(min=1e-12), math.inf).float()
-        if not unseen:
+        if not by_seen:
             blocks = blocks * self._info.area
         dx = c[None, :, None] - pos[:, 0, None, None]  # [n, B, 1]
         dy = c[None, None, :] - pos[:, 1, None, None]  # [n, 1, B]
