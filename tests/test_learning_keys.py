@@ -12,7 +12,13 @@ from tensordict import TensorDict
 from test_train import ALGO as TRAIN_ALGO
 
 from uav_torchrl.algos import make_actor, make_critic, make_env, make_loss
-from uav_torchrl.algos.diagnostics import compass_r, discounted_returns, held_out_diagnostics, prior_action
+from uav_torchrl.algos.diagnostics import (
+    compass_r,
+    discounted_returns,
+    held_out_diagnostics,
+    pearson_r,
+    prior_action,
+)
 from uav_torchrl.algos.factory import ActionBound, blocked_mask
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
@@ -153,6 +159,16 @@ def test_discounted_returns_by_hand():
     assert torch.allclose(g, expect)
 
 
+def test_pearson_r_against_hand_values():
+    x = torch.tensor([1.0, 2.0, 3.0, 4.0])
+    assert pearson_r(x, 2 * x) == pytest.approx(1.0) and pearson_r(x, 5 - x) == pytest.approx(-1.0)
+    # deviations (-1.5, -0.5, 0.5, 1.5) against (0.5, -0.5, -0.5, 0.5): covariance 0
+    assert pearson_r(x, torch.tensor([1.0, 0.0, 0.0, 1.0])) == pytest.approx(0.0, abs=1e-12)
+    # (-1.5, -0.5, 0.5, 1.5) . (-1, 0, 0, 1) = 3, norms sqrt(5) and sqrt(2): 3 / sqrt(10)
+    assert pearson_r(x, torch.tensor([0.0, 1.0, 1.0, 2.0])) == pytest.approx(3 / math.sqrt(10))
+    assert math.isnan(pearson_r(x, torch.ones(4))) and math.isnan(pearson_r(x[:3], x[:3]))
+
+
 def test_compass_r_sees_a_heading_dependence_and_no_other():
     heading = torch.linspace(-math.pi, math.pi, 200)
     assert compass_r(0.3 * torch.sin(heading) - 0.1, heading) == pytest.approx(1.0, abs=1e-9)
@@ -179,6 +195,7 @@ def test_held_out_diagnostics_of_the_untrained_kbddpg_actor():
     assert d["policy_shift"] == pytest.approx(0.0, abs=1e-6)  # the untrained actor is the prior
     assert -1.0 <= d["critic_corr"] <= 1.0 and math.isfinite(d["critic_bias"])
     assert d["bound_blocked_share"] == pytest.approx(d["prior_saturated_share"])  # clamp blocks every saturated state
+    assert math.isnan(d["correction_cue_r"])  # no search cue in the state: nothing to follow
 
 
 def test_td3_loss_key_builds_two_critics_and_sync_critic_copies_the_first():

@@ -111,6 +111,8 @@ def test_policy_shift_is_measured_from_the_actors_own_start_with_a_cue_prior():
     paper = held_out_diagnostics(actor, critic, agent, cfg, episodes=3, seed=5)
     assert own["policy_shift"] == pytest.approx(0.0, abs=1e-6)  # the untrained actor is its start exactly
     assert paper["policy_shift_free"] > 0.1  # against phi_g - 10 phi_o the sweep term itself would count
+    # that free-flight correction is clip(2 phi_s): it follows the cue; the actor's own start has none to read
+    assert paper["correction_cue_r"] > 0.8 and math.isnan(own["correction_cue_r"])
     # saturation read off the start's own output: where the clamp blocks the untrained actor, exactly
     assert own["prior_saturated_share"] == pytest.approx(own["bound_blocked_share"])
     assert own["prior_saturated_share"] > paper["prior_saturated_share"]  # the sweep term saturates at lane ends

@@ -37,6 +37,7 @@ DIAGNOSTIC_FIELDS = (
     "policy_shift_free",
     "correction_mean_free",
     "correction_compass_r",
+    "correction_cue_r",
     "prior_saturated_share",
     "bound_blocked_share",
     "critic_dead_units",
@@ -173,6 +174,9 @@ def held_out_diagnostics(
         out["policy_shift_free"] = float(correction[free].abs().mean())
         out["correction_mean_free"] = float(correction[free].mean())
         out["correction_compass_r"] = compass_r(correction[free], rec["heading"][alive][free])
+        names = feature_names_for(obs.shape[-1], agent.env_config(env_config).density_cells)
+        if "phi_s" in names:  # a search cue in the state: does the learned correction steer by it?
+            out["correction_cue_r"] = pearson_r(correction[free], obs[free][:, names.index("phi_s")])
     out["prior_saturated_share"] = float((raw0.abs() > omega_max).float().mean())
     out["critic_dead_units"] = dead_unit_share(critic, obs.to(dev), act.to(dev), priv)
     bound = action_bound_of(actor)
@@ -220,6 +224,14 @@ def compass_r(values: torch.Tensor, heading: torch.Tensor) -> float:
     fit = x @ torch.linalg.lstsq(x, y).solution
     ss_res, ss_tot = float(((y - fit) ** 2).sum()), float(((y - y.mean()) ** 2).sum())
     return math.sqrt(max(0.0, 1.0 - ss_res / ss_tot))
+
+
+def pearson_r(x: torch.Tensor, y: torch.Tensor) -> float:
+    """Pearson correlation of two 1-D tensors (float64); NaN for fewer than 4 points or a constant one:
+    ``correction_cue_r`` reads how far the free-flight correction pi - pi0 follows the search cue phi_s."""
+    if x.numel() < 4 or float(x.std()) == 0.0 or float(y.std()) == 0.0:
+        return math.nan
+    return float(torch.corrcoef(torch.stack((x.double(), y.double())))[0, 1])
 
 
 def _q(
