@@ -96,6 +96,7 @@ ALGO_BAD = {
     "prior": "",
     "extra_nodes": -1,
     "kan_impl": "fast",
+    "spline_grid": "wide",
     "actor_cells": [64, 0],
     "critic_cells": [512, 0],
     "lr_actor": float("nan"),

@@ -3,6 +3,7 @@ name: kan_ddpg
 prior: "phi_g - 10*phi_o"   # Sec 4.1 prior over policy_observation entries (k_p = 10)
 extra_nodes: 2              # Sec 4.1: KAN nodes added after embedding the prior
 kan_impl: lean              # lean (vectorised LeanKAN) | pykan (pykan's MultKAN, the reference, ~7x slower)
+spline_grid: unit            # unit: pykan's [-1, 1] grid for every input (the paper) | angles: the bearings' (phi_*) grid on [-pi, pi] (beyond the paper)
 lr_actor: 5.0e-4            # Table 1 l_a
 lr_critic: 2.0e-3           # Table 1 l_c
 betas: [0.9, 0.999]         # Table 1 Adam beta

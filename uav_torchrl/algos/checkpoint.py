@@ -90,6 +90,7 @@ ADDED_KEYS = {
     "env.obstacle_bearing_power": 0.0,
     "algo.actor_average": 0.0,
     "env.search_score": "density",
+    "algo.spline_grid": "unit",
 }
 #: which of a checkpoint's actors an evaluation flies (evaluate's ``actor_weights``): ``auto`` the run's product (the
 #: weight average where ``algo.actor_average`` > 0 kept one, else the last actor), ``last`` the last actor, ``average``

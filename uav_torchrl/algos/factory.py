@@ -22,7 +22,7 @@ from torchrl.modules import MLP, AdditiveGaussianModule, ValueOperator
 from torchrl.objectives import DDPGLoss, SoftUpdate
 
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
-from uav_torchrl.models import LeanKAN, build_prior_kan
+from uav_torchrl.models import LeanKAN, build_prior_kan, stretch_angle_grids
 from uav_torchrl.transforms import PolicyObservation, feature_names_for, make_state_transforms
 
 ALGOS = ("ddpg", "kan_ddpg", "kbddpg", "ddpgfd")
@@ -218,7 +218,10 @@ def make_actor(algo: Mapping[str, Any], env: TransformedEnv) -> TensorDictModule
     low, high = spec.space.low[0], spec.space.high[0]
     n_obs = env.observation_spec[OBS].shape[-1]
     n_act = low.shape[-1]
+    spline_grid = str(algo.get("spline_grid", "unit"))
     if name in ("ddpg", "ddpgfd"):
+        if spline_grid != "unit":
+            raise ValueError(f"algo.spline_grid={spline_grid!r}: KAN actors only (algo {name!r} has an MLP actor)")
         cells = [int(c) for c in algo.get("actor_cells", [256, 256])]
         net: nn.Module = _TanhScale(MLP(in_features=n_obs, out_features=n_act, num_cells=cells), low, high)
     else:
@@ -234,6 +237,7 @@ def make_actor(algo: Mapping[str, Any], env: TransformedEnv) -> TensorDictModule
             torch.manual_seed(int(algo.get("seed", 0)))
             width = [n_obs, 1 + int(algo["extra_nodes"]), 1]
             kan = KAN(width=width, grid=5, k=3, auto_save=False, save_act=False)
+        stretch_angle_grids(kan, names, spline_grid)
         if n_act != 1:
             raise ValueError(f"algo.name={name!r}: KAN actors drive the heading rate only (env.action_accel=false)")
         impl = str(algo.get("kan_impl", "lean"))

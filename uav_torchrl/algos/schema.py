@@ -6,6 +6,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from uav_torchrl.algos.factory import BOUNDS, CRITIC_ACTIVATIONS, GATES, KAN_IMPLS, LOSSES
+from uav_torchrl.models import SPLINE_GRIDS
 from uav_torchrl.validation import Check, _fail, betas, boolean, cells, choice, integer, number, text
 
 #: every algo key of conf/algo/*.yaml (a test keeps the two in step) and its check
@@ -14,6 +15,7 @@ ALGO_KEYS: dict[str, Check] = {
     "prior": text,  # parsed against the state's entries by build_prior_kan
     "extra_nodes": integer(0),
     "kan_impl": choice(*KAN_IMPLS),
+    "spline_grid": choice(*SPLINE_GRIDS),
     "actor_cells": cells,
     "critic_cells": cells,
     "lr_actor": number(0, 1, lo_open=True),
