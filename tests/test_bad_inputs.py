@@ -55,6 +55,7 @@ ENV_BAD = {
     "sweep_from_step": -1,
     "sweep_skip_covered": 2.0,
     "k5": -1.0,
+    "k6": -1.0,
     "coverage_patch": "yes",
     "privileged_blocks": -1,
     "privileged_coverage": "yes",

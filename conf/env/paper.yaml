@@ -11,6 +11,7 @@ k2: 5.0                 # Table 1: tracking reward r2 = k2 while the target is o
 k3: 25.0                # Table 1: loss penalty r3 = -k3 on the step the target is lost
 k4: 200.0               # Table 1: collision penalty r4 = -k4 (leaving the map or entering an obstacle)
 k5: 0.0                 # beyond the paper (session 22): coverage reward r5 = k5 * cells first seen this step / (2 R v dt); 0 = the paper
+k6: 0.0                 # beyond the paper (session 29, needs sweep_cue): r6 = k6 * approach to the sweep cue's waypoint / (v dt), target out of view; 0 = the paper
 history_length: 100     # Sec 4.1: UAV positions kept for the state extractor (uav_history)
 dt: 1.0                 # integration step of both unicycle models (paper leaves it open)
 action_accel: false     # true: action = (omega, a), v_{t+1} = v_t + a dt (the paper's full model)

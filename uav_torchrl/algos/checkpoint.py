@@ -91,6 +91,7 @@ ADDED_KEYS = {
     "algo.actor_average": 0.0,
     "env.search_score": "density",
     "algo.spline_grid": "unit",
+    "env.k6": 0.0,
 }
 #: which of a checkpoint's actors an evaluation flies (evaluate's ``actor_weights``): ``auto`` the run's product (the
 #: weight average where ``algo.actor_average`` > 0 kept one, else the last actor), ``last`` the last actor, ``average``

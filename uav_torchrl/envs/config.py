@@ -40,6 +40,9 @@ class EnvConfig:
     k3: float = 25.0  # target-loss penalty coefficient
     k4: float = 200.0  # collision penalty coefficient
     k5: float = 0.0  # beyond the paper (session 22): coverage reward r5 = k5 * cells first seen this step / (2 R v dt)
+    k6: float = (
+        0.0  # beyond the paper (session 29): r6 = k6 * approach to the sweep waypoint / (v dt)
+    )
     history_length: int = 100  # UAV positions kept for the state extractor (Sec 4.1)
     # --- left open by the paper: our choices -----------------------------------------------
     dt: float = 1.0  # integration step of both unicycle models
@@ -147,7 +150,7 @@ class EnvConfig:
             bad("alpha", "must lie in [0, 1]")
         if number("max_steps", integer=True) <= 0:
             bad("max_steps", "must be positive")
-        for key in ("k1", "k2", "k3", "k4", "k5"):
+        for key in ("k1", "k2", "k3", "k4", "k5", "k6"):
             if number(key) < 0:
                 bad(key, "must be non-negative (penalties are applied with a minus sign)")
         if number("history_length", integer=True) < 1:
@@ -226,6 +229,8 @@ class EnvConfig:
             bad("sweep_skip_covered", "must lie in [0, 1] (0: off, the planner's cursor)")
         if self.sweep_skip_covered > 0 and not self.sweep_cue:
             bad("sweep_skip_covered", "needs env.sweep_cue=true (it changes the sweep cue's cursor)")
+        if self.k6 > 0 and not self.sweep_cue:
+            bad("k6", "needs env.sweep_cue=true (r6 pays for progress toward the sweep cue's waypoint)")
         if not 0 <= number("privileged_blocks", integer=True) <= min(16, self.size):
             bad("privileged_blocks", f"must lie in [0, {min(16, self.size)}] (0: off)")
         if not isinstance(self.privileged_coverage, bool):

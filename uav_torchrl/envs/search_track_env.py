@@ -26,7 +26,8 @@ from .geometry import place_separated_centres, random_star_polygons, rasterise_p
 from .raster import render_world
 from .sweep import CoverageSweep
 
-REWARD_TERMS = ("search", "tracking", "loss", "collision", "coverage")  # coverage: k5, beyond the paper (0 in it)
+#: coverage (k5) and sweep (k6): beyond the paper (0 in it)
+REWARD_TERMS = ("search", "tracking", "loss", "collision", "coverage", "sweep")
 PRIVILEGED_EXTRA = 7  # privileged_obs entries before the density blocks: target offset (2), pose (4), time (1)
 _START_CANDIDATES = 16  # candidate start positions drawn per world and round
 _PLACEMENT_ROUNDS = 20  # whole-layout redraws before a world is declared impossible
@@ -583,16 +584,33 @@ class UAVSearchTrackEnv(EnvBase):
             td.set("search_obs", self._search_bearing(st["uav_pos"], st["uav_theta"]))
         if self._sweep is not None:
             cue = self._sweep.bearing(st["sweep_wp"], st["uav_pos"], st["uav_theta"])[:, None]
-            if self.config.sweep_until == "first_sighting":  # silent once the target was seen this episode
-                cue = cue * (st["unseen"] >= self._never_seen)[:, None].to(cue.dtype)
-            if self.config.sweep_from_step > 0:  # silent before step T
-                cue = cue * (st["step"] >= self.config.sweep_from_step)[:, None].to(cue.dtype)
-            td.set("search_obs", cue)
+            td.set("search_obs", cue * self._sweep_speaks(st)[:, None].to(cue.dtype))
         if self.config.density_patch > 0:
             td.set("density_obs", self._density_patch(st["uav_pos"], st["uav_theta"]))
         if self._priv_pool is not None:
             td.set("privileged_obs", self._privileged(st))
         return td
+
+    def _sweep_speaks(self, st: dict[str, torch.Tensor]) -> torch.Tensor:
+        """[n] bool: where the sweep cue is not silenced by ``sweep_until`` (the target was seen this episode)
+        or ``sweep_from_step`` (before step T)."""
+        speaks = torch.ones_like(st["step"], dtype=torch.bool)
+        if self.config.sweep_until == "first_sighting":
+            speaks = speaks & (st["unseen"] >= self._never_seen)
+        if self.config.sweep_from_step > 0:
+            speaks = speaks & (st["step"] >= self.config.sweep_from_step)
+        return speaks
+
+    def _sweep_progress(self, old: dict[str, torch.Tensor], pos: torch.Tensor) -> torch.Tensor:
+        """r6 / k6 (beyond the paper): this step's approach to the waypoint the previous observation's cue pointed
+        at, in steps of full speed, where that cue spoke and the target was out of view (the state gates phi_s
+        there); 0 without the sweep cue."""
+        if self._sweep is None:
+            return torch.zeros(pos.shape[0], device=pos.device)
+        wp = self._sweep.waypoints[old["sweep_wp"]]
+        approach = (old["uav_pos"] - wp).norm(dim=1) - (pos - wp).norm(dim=1)
+        paid = self._sweep_speaks(old) & ~old["visible"]
+        return torch.where(paid, approach / (self.config.uav_speed * self.config.dt), 0.0)
 
     def _density_patch(self, pos: torch.Tensor, theta: torch.Tensor) -> torch.Tensor:
         """density_obs [n, K^2] (beyond the paper): Phi * A / (1 + Phi * A) at the cells nearest a K x K grid of
@@ -811,11 +829,13 @@ class UAVSearchTrackEnv(EnvBase):
             "collision": (-cfg.k4 * collided.float())[:, None],
             # beyond the paper: r5 = k5 per step's worth of never-seen cells (a straight flight's 2 R v dt new cells)
             "coverage": (cfg.k5 * fresh / (2 * cfg.fov_radius * cfg.uav_speed * cfg.dt))[:, None],
+            # beyond the paper (session 29): r6 = k6 per step of full-speed approach to the sweep cue's waypoint
+            "sweep": (cfg.k6 * self._sweep_progress(old, pos))[:, None],
         }
         self._state = st
         self._last = sense
         td = self._output(st, sense, terms, collided[:, None], (step >= cfg.max_steps)[:, None])
-        td.set("reward", terms["search"] + terms["tracking"] + terms["loss"] + terms["collision"] + terms["coverage"])
+        td.set("reward", sum(terms[k] for k in REWARD_TERMS))
         return td
 
     def place(
