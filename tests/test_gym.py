@@ -21,7 +21,14 @@ def test_make_and_check_env():
     assert obs["observation"].shape == (6,) and obs["uav_history"].shape == (100, 2)
     assert env.observation_space.contains(obs)
     obs, r, term, trunc, info = env.step(np.array([0.2], np.float32))
-    assert isinstance(r, float) and set(info["reward_terms"]) == {"search", "tracking", "loss", "collision", "coverage"}
+    assert isinstance(r, float) and set(info["reward_terms"]) == {
+        "search",
+        "tracking",
+        "loss",
+        "collision",
+        "coverage",
+        "sweep",
+    }
     assert env.render().shape == (500, 500, 3)
 
 
