@@ -40,9 +40,7 @@ class EnvConfig:
     k3: float = 25.0  # target-loss penalty coefficient
     k4: float = 200.0  # collision penalty coefficient
     k5: float = 0.0  # beyond the paper (session 22): coverage reward r5 = k5 * cells first seen this step / (2 R v dt)
-    k6: float = (
-        0.0  # beyond the paper (session 29): r6 = k6 * approach to the sweep waypoint / (v dt)
-    )
+    k6: float = 0.0  # beyond the paper (session 29): sweep reward r6 = k6 * approach to the sweep waypoint / (v dt)
     history_length: int = 100  # UAV positions kept for the state extractor (Sec 4.1)
     # --- left open by the paper: our choices -----------------------------------------------
     dt: float = 1.0  # integration step of both unicycle models
