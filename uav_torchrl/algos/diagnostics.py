@@ -176,7 +176,7 @@ def held_out_diagnostics(
         out["correction_compass_r"] = compass_r(correction[free], rec["heading"][alive][free])
         names = feature_names_for(obs.shape[-1], agent.env_config(env_config).density_cells)
         if "phi_s" in names:  # a search cue in the state: does the learned correction steer by it?
-            out["correction_cue_r"] = pearson_r(correction[free], obs[free][:, names.index("phi_s")])
+            out["correction_cue_r"] = pearson_r(correction[free], obs[free, names.index("phi_s")])
     out["prior_saturated_share"] = float((raw0.abs() > omega_max).float().mean())
     out["critic_dead_units"] = dead_unit_share(critic, obs.to(dev), act.to(dev), priv)
     bound = action_bound_of(actor)

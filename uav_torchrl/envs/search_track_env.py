@@ -601,16 +601,17 @@ class UAVSearchTrackEnv(EnvBase):
             speaks = speaks & (st["step"] >= self.config.sweep_from_step)
         return speaks
 
-    def _sweep_progress(self, old: dict[str, torch.Tensor], pos: torch.Tensor) -> torch.Tensor:
-        """r6 / k6 (beyond the paper): this step's approach to the waypoint the previous observation's cue pointed
-        at, in steps of full speed, where that cue spoke and the target was out of view (the state gates phi_s
-        there); 0 without the sweep cue."""
-        if self._sweep is None:
+    def _sweep_reward(self, old: dict[str, torch.Tensor], pos: torch.Tensor) -> torch.Tensor:
+        """r6 (beyond the paper): k6 per step of full-speed approach to the waypoint the previous observation's cue
+        pointed at, where that cue spoke and the target was out of view (the state gates phi_s there); with k6 = 0
+        (the paper) nothing is computed."""
+        if self.config.k6 == 0:
             return torch.zeros(pos.shape[0], device=pos.device)
+        assert self._sweep is not None  # validated: k6 > 0 needs env.sweep_cue
         wp = self._sweep.waypoints[old["sweep_wp"]]
         approach = (old["uav_pos"] - wp).norm(dim=1) - (pos - wp).norm(dim=1)
         paid = self._sweep_speaks(old) & ~old["visible"]
-        return torch.where(paid, approach / (self.config.uav_speed * self.config.dt), 0.0)
+        return self.config.k6 * torch.where(paid, approach / (self.config.uav_speed * self.config.dt), 0.0)
 
     def _density_patch(self, pos: torch.Tensor, theta: torch.Tensor) -> torch.Tensor:
         """density_obs [n, K^2] (beyond the paper): Phi * A / (1 + Phi * A) at the cells nearest a K x K grid of
@@ -830,7 +831,7 @@ class UAVSearchTrackEnv(EnvBase):
             # beyond the paper: r5 = k5 per step's worth of never-seen cells (a straight flight's 2 R v dt new cells)
             "coverage": (cfg.k5 * fresh / (2 * cfg.fov_radius * cfg.uav_speed * cfg.dt))[:, None],
             # beyond the paper (session 29): r6 = k6 per step of full-speed approach to the sweep cue's waypoint
-            "sweep": (cfg.k6 * self._sweep_progress(old, pos))[:, None],
+            "sweep": self._sweep_reward(old, pos)[:, None],
         }
         self._state = st
         self._last = sense
