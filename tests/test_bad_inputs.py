@@ -75,6 +75,7 @@ STATE_BAD = {
     "frame": "polar",
     "density_gate": "yes",
     "flag_hold": -1,
+    "search_flag": "yes",
 }
 PREDICT_BAD = {
     "w": 0,

@@ -11,3 +11,4 @@ normalise: true    # ranges / R, window means / (v * history_length); bearings i
 frame: world       # centred history in world axes (Sec 3.1 as written) | body: rotated into the UAV's heading frame
 density_gate: false  # beyond the paper (env.density_patch > 0 only)
 flag_hold: 0       # beyond the paper: the target flag of the state stays on this many steps after the target was last seen (with algo.correction_gate=target: the prior holds that long after a loss)
+search_flag: false  # beyond the paper: a last state column `searching`, 1 until the target is first seen this episode (for algo.correction_gate=target_obstacle_search)

@@ -92,6 +92,7 @@ ADDED_KEYS = {
     "env.search_score": "density",
     "algo.spline_grid": "unit",
     "env.k6": 0.0,
+    "state.search_flag": False,
 }
 #: which of a checkpoint's actors an evaluation flies (evaluate's ``actor_weights``): ``auto`` the run's product (the
 #: weight average where ``algo.actor_average`` > 0 kept one, else the last actor), ``last`` the last actor, ``average``
@@ -170,8 +171,8 @@ def agent_from_checkpoint(
     ``hold_prior`` = K > 0 (beyond the paper; KbDDPG only) flies the prior instead of the trained actor while the
     target is known and for K steps after it was last seen: ``algo.correction_gate=target state.flag_hold=K``
     applied to the trained weights at evaluation time (docs/learning.md, fourth round); an agent trained with
-    ``correction_gate=target_or_obstacle`` keeps its obstacle gate. K >= max_steps holds the prior from the first
-    sighting to the episode's end. ``actor_weights``: one of :data:`ACTOR_WEIGHTS`."""
+    ``correction_gate=target_or_obstacle`` (or ``target_obstacle_search``) keeps its gate. K >= max_steps holds the
+    prior from the first sighting to the episode's end. ``actor_weights``: one of :data:`ACTOR_WEIGHTS`."""
     state = load_checkpoint(path, None, key="checkpoint")
     return agent_from_state(state, path, env_config, hold_prior, actor_weights)
 
@@ -204,8 +205,9 @@ def agent_from_state(
         if name != "kbddpg":
             raise ValueError(f"hold_prior={hold_prior}: needs a kbddpg checkpoint (a prior to hold), got {name!r}")
         # the target gate, kept with the obstacle one where the agent was trained with both
-        both = cfg["algo"].get("correction_gate") == "target_or_obstacle"
-        cfg["algo"] = {**cfg["algo"], "correction_gate": "target_or_obstacle" if both else "target"}
+        trained_gate = cfg["algo"].get("correction_gate")
+        keep = trained_gate in ("target_or_obstacle", "target_obstacle_search")  # they hold the target gate too
+        cfg["algo"] = {**cfg["algo"], "correction_gate": trained_gate if keep else "target"}
         cfg["state"] = {**cfg["state"], "flag_hold": int(hold_prior)}
     trained_env = EnvConfig.from_any(cfg["env"])  # fills keys added after the checkpoint was written
     observed = {k: getattr(trained_env, k) for k in OBSERVED_ENV_KEYS}

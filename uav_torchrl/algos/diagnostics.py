@@ -68,6 +68,12 @@ def prior_action(obs: torch.Tensor, num_windows: int, k_p: float, omega_max: flo
     return prior_raw(obs, num_windows, k_p).clamp(-omega_max, omega_max)
 
 
+def agent_state_names(agent: TrainedAgent, width: int, env_config: EnvConfig) -> list[str]:
+    """The column names of ``agent``'s policy state ``width`` wide (its density patch, its ``state.search_flag``)."""
+    searching = bool((agent.state_config or {}).get("search_flag", False))
+    return feature_names_for(width, env_config.density_cells, searching=searching)
+
+
 def _agent_env(
     agent: TrainedAgent,
     env_config: EnvConfig,
@@ -100,7 +106,7 @@ def _rollout(
         rec["reward"].append(nxt["reward"][:, 0])
         rec["alive"].append(alive.clone())
         rec["terminated"].append(nxt["terminated"][:, 0] & alive)
-        names = feature_names_for(td[OBS].shape[-1], env_config.density_cells)  # flags as the actor sees them
+        names = agent_state_names(agent, td[OBS].shape[-1], env_config)  # flags as the actor sees them
         flags = td[OBS][:, [names.index("obstacle_visible"), names.index("target_visible")]]
         rec["free"].append((flags == 0).all(dim=1))
         rec["heading"].append(td["uav_heading"][:, 0].clone())
@@ -174,7 +180,7 @@ def held_out_diagnostics(
         out["policy_shift_free"] = float(correction[free].abs().mean())
         out["correction_mean_free"] = float(correction[free].mean())
         out["correction_compass_r"] = compass_r(correction[free], rec["heading"][alive][free])
-        names = feature_names_for(obs.shape[-1], agent.env_config(env_config).density_cells)
+        names = agent_state_names(agent, obs.shape[-1], agent.env_config(env_config))
         if "phi_s" in names:  # a search cue in the state: does the learned correction steer by it?
             out["correction_cue_r"] = pearson_r(correction[free], obs[free, names.index("phi_s")])
     out["prior_saturated_share"] = float((raw0.abs() > omega_max).float().mean())

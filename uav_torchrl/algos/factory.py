@@ -56,7 +56,13 @@ def make_env(
 BOUNDS = ("clamp", "inward")  # how KAN actors keep the action in range (algo.action_bound)
 #: where KbDDPG's learned correction pi - pi0 is switched off (algo.correction_gate; beyond the paper):
 #: the policy-state flag columns that, when on, make the actor output the prior pi0(s) exactly
-GATES = {"none": (), "target": ("target_visible",), "target_or_obstacle": ("target_visible", "obstacle_visible")}
+#: (target_obstacle_search also until the episode's first sighting: the search is the prior's, needs state.search_flag)
+GATES = {
+    "none": (),
+    "target": ("target_visible",),
+    "target_or_obstacle": ("target_visible", "obstacle_visible"),
+    "target_obstacle_search": ("target_visible", "obstacle_visible", "searching"),
+}
 
 
 class AvoidFirst(NamedTuple):
@@ -226,7 +232,7 @@ def make_actor(algo: Mapping[str, Any], env: TransformedEnv) -> TensorDictModule
         net: nn.Module = _TanhScale(MLP(in_features=n_obs, out_features=n_act, num_cells=cells), low, high)
     else:
         base_config = getattr(getattr(env, "base_env", None), "config", None)
-        names = feature_names_for(n_obs, base_config.density_cells if base_config is not None else 0)
+        names = _state_names(env, n_obs, base_config)
         if name == "kbddpg":
             kan = build_prior_kan(
                 str(algo["prior"]), names, extra_nodes=int(algo["extra_nodes"]), seed=int(algo.get("seed", 0))
@@ -249,6 +255,11 @@ def make_actor(algo: Mapping[str, Any], env: TransformedEnv) -> TensorDictModule
             raise ValueError(f"algo.correction_gate={gate!r}: expected one of {tuple(GATES)}")
         if gate != "none" and name != "kbddpg":
             raise ValueError(f"algo.correction_gate={gate!r}: only KbDDPG has a prior to fall back on (algo {name!r})")
+        missing = [c for c in GATES[gate] if c not in names]
+        if missing:
+            raise ValueError(
+                f"algo.correction_gate={gate!r}: the state has no {missing} column (needs state.search_flag=true)"
+            )
         columns = [names.index(c) for c in GATES[gate]]
         avoid = _avoid_first(algo, env, names, gate, name)
         net = ActionBound(LeanKAN(kan) if impl == "lean" else _Pykan(kan), low, high, bound, columns, avoid_first=avoid)
@@ -271,6 +282,14 @@ def _avoid_first(
         raise ValueError(f"algo.avoid_first_range={cells:g}: no PolicyObservation in the env to scale rho_o")
     threshold = cells * float(states[-1].rho_scale)
     return AvoidFirst(names.index("rho_o"), names.index("obstacle_visible"), names.index("phi_g"), threshold)
+
+
+def _state_names(env: TransformedEnv, n_obs: int, base_config: Any) -> list[str]:
+    """The policy state's column names: its PolicyObservation's, else read from the width (a bare obs spec)."""
+    states = [t for t in _flat(getattr(env, "transform", Compose())) if isinstance(t, PolicyObservation)]
+    if states:
+        return states[-1].feature_names
+    return feature_names_for(n_obs, base_config.density_cells if base_config is not None else 0)
 
 
 def _flat(transform: Transform) -> Iterator[Transform]:

@@ -29,6 +29,7 @@ STATE_DEFAULTS: dict[str, Any] = {
     "frame": "body",
     "density_gate": False,
     "flag_hold": 0,
+    "search_flag": False,
 }
 
 
@@ -71,7 +72,8 @@ def make_state_transforms(
     cells = env_config.density_cells
     if cells:  # beyond the paper: the local density patch d_0 .. after it
         keys += ("density_obs",)
-    if hold:  # beyond the paper: the target flag stays on for flag_hold steps after the target was last seen
+    searching = cfg["search_flag"]  # checked by PolicyObservation
+    if hold or searching:  # beyond the paper: the target flag's hold, the not-yet-seen flag
         keys += ("target_unseen_steps",)
     policy_obs = PolicyObservation(
         cfg["num_windows"],
@@ -82,6 +84,8 @@ def make_state_transforms(
         density_gate=cfg["density_gate"],
         flag_hold=hold,
         cue_gate="target" if env_config.sweep_cue else "free",
+        search_flag=searching,
+        never_seen_after=env_config.max_steps,
     )
     first = [predictor_fill] if predictor_fill is not None else []
     return Compose(*first, TrajectoryCentering(frame=str(cfg["frame"])), windows, policy_obs)

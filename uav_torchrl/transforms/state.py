@@ -130,19 +130,22 @@ class DynamicWindowAverage(_StatelessTransform):
         return observation_spec
 
 
-def state_feature_names(num_windows: int, search: bool = False, density_cells: int = 0) -> list[str]:
-    """Names of the policy state's columns (Sec 3.1 order), then ``phi_s`` with the search cue and
-    ``d_0 .. d_{K^2-1}`` with the density patch (beyond the paper)."""
+def state_feature_names(
+    num_windows: int, search: bool = False, density_cells: int = 0, searching: bool = False
+) -> list[str]:
+    """Names of the policy state's columns (Sec 3.1 order), then ``phi_s`` with the search cue,
+    ``d_0 .. d_{K^2-1}`` with the density patch and ``searching`` with ``state.search_flag`` (beyond the paper)."""
     hist = [f"h_{i}_{c}" for i in range(num_windows) for c in "xy"]
     base = hist + ["rho_o", "phi_o", "rho_g", "phi_g", "obstacle_visible", "target_visible"]
-    return base + (["phi_s"] if search else []) + [f"d_{i}" for i in range(density_cells)]
+    density = [f"d_{i}" for i in range(density_cells)]
+    return base + (["phi_s"] if search else []) + density + (["searching"] if searching else [])
 
 
-def feature_names_for(width: int, density_cells: int = 0) -> list[str]:
+def feature_names_for(width: int, density_cells: int = 0, searching: bool = False) -> list[str]:
     """The column names of a policy state ``width`` wide: 2 per window + 6, + 1 with the search cue,
-    + ``density_cells`` with the density patch."""
-    rest = width - density_cells - 6
-    return state_feature_names(rest // 2, search=rest % 2 == 1, density_cells=density_cells)
+    + ``density_cells`` with the density patch, + 1 with ``searching`` (``state.search_flag``)."""
+    rest = width - density_cells - 6 - int(searching)
+    return state_feature_names(rest // 2, search=rest % 2 == 1, density_cells=density_cells, searching=searching)
 
 
 class PolicyObservation(_StatelessTransform):
@@ -161,6 +164,9 @@ class PolicyObservation(_StatelessTransform):
     speaks only in free flight and cannot pull a tracking or avoiding UAV away. With ``flag_hold`` = K > 0 (beyond
     the paper) the last in-key is the env's ``target_unseen_steps`` and the target flag stays 1 for K steps after
     the target was last seen (the target entries keep their sentinel, so a prior reading them is unchanged).
+    With ``search_flag`` (beyond the paper) the state ends with ``searching``, 1 while the target has not been seen
+    this episode (``target_unseen_steps`` above ``never_seen_after``, the env's max_steps): a flag for
+    ``algo.correction_gate=target_obstacle_search``, which holds the prior until the first sighting.
     """
 
     def __init__(
@@ -174,6 +180,8 @@ class PolicyObservation(_StatelessTransform):
         density_gate: bool = False,
         flag_hold: int = 0,
         cue_gate: str = "free",
+        search_flag: bool = False,
+        never_seen_after: int = 0,
     ) -> None:
         positive_number("state.history_scale", history_scale)
         positive_number("state.rho_scale", rho_scale)
@@ -184,11 +192,15 @@ class PolicyObservation(_StatelessTransform):
         if cue_gate not in ("free", "target"):
             raise ValueError(f"cue_gate={cue_gate!r}: must be 'free' or 'target'")
         self.cue_gate = cue_gate
-        extra = len(in_keys) - 5 - (self.density_cells > 0) - (self.flag_hold > 0)
+        if not isinstance(search_flag, bool):
+            raise ValueError(f"state.search_flag={search_flag!r}: must be true or false")
+        self.search_flag, self.never_seen_after = search_flag, int(never_seen_after)
+        unseen = self.flag_hold > 0 or search_flag
+        extra = len(in_keys) - 5 - (self.density_cells > 0) - unseen
         if extra not in (0, 1):
             raise ValueError(
                 f"in_keys={list(in_keys)!r}: expected 5 keys, + 1 with the search cue, + 1 with the density patch,"
-                " + 1 (target_unseen_steps, last) with flag_hold"
+                " + 1 (target_unseen_steps, last) with flag_hold or search_flag"
             )
         self.search = extra == 1
         # positions of the optional in-keys, in their fixed order after the five base keys (one place)
@@ -197,7 +209,7 @@ class PolicyObservation(_StatelessTransform):
             for name, on in (
                 ("search", self.search),
                 ("density", self.density_cells > 0),
-                ("unseen", self.flag_hold > 0),
+                ("unseen", unseen),
             )
             if on
         ]
@@ -206,7 +218,7 @@ class PolicyObservation(_StatelessTransform):
 
     @property
     def feature_names(self) -> list[str]:
-        return state_feature_names(self.num_windows, self.search, self.density_cells)
+        return state_feature_names(self.num_windows, self.search, self.density_cells, self.search_flag)
 
     def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
         h_key, o_key, g_key, ov_key, tv_key = self.in_keys[:5]
@@ -231,6 +243,9 @@ class PolicyObservation(_StatelessTransform):
         if self.density_cells > 0:
             patch = next_tensordict.get(self.in_keys[self._at["density"]]).to(obst.dtype)
             parts.append(patch * free if self.density_gate else patch)
+        if self.search_flag:  # not seen this episode: target_unseen_steps keeps the env's never-seen sentinel
+            unseen = next_tensordict.get(self.in_keys[self._at["unseen"]])
+            parts.append((unseen > self.never_seen_after).to(obst.dtype))
         state = torch.cat(parts, dim=-1)
         next_tensordict.set(self.out_keys[0], state)
         return next_tensordict

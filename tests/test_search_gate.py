@@ -1,0 +1,77 @@
+"""``state.search_flag`` and ``algo.correction_gate=target_obstacle_search`` (beyond the paper): the prior is held
+until the episode's first sighting, so training cannot change the search, only what follows a loss."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from conftest import flag_inputs
+from test_train import ALGO
+
+from uav_torchrl.algos import make_actor, make_env
+from uav_torchrl.algos.diagnostics import prior_action
+from uav_torchrl.algos.factory import ActionBound
+from uav_torchrl.baselines import PriorPolicy
+from uav_torchrl.envs import EnvConfig
+from uav_torchrl.transforms import PolicyObservation, feature_names_for, make_state_transforms, state_feature_names
+
+GATE = {**ALGO, "correction_gate": "target_obstacle_search"}
+
+
+def test_searching_column_is_one_only_before_the_first_sighting():
+    td = flag_inputs(u=torch.tensor([[11], [10], [0]]))  # never seen (> 10) / lost 10 steps ago / in view
+    keys = ("h", "o", "g", "ov", "tv", "u")
+    obs = PolicyObservation(1, in_keys=keys, search_flag=True, never_seen_after=10)
+    state = obs(td.clone())["policy_observation"]
+    plain = PolicyObservation(1, in_keys=keys[:5])(td.clone())["policy_observation"]
+    assert obs.feature_names == state_feature_names(1) + ["searching"]
+    assert feature_names_for(9, searching=True) == obs.feature_names
+    assert state[:, -1].tolist() == [1.0, 0.0, 0.0]
+    torch.testing.assert_close(state[:, :-1], plain)  # nothing else changes
+    both = PolicyObservation(1, in_keys=keys, flag_hold=10, search_flag=True, never_seen_after=10)
+    held = both(td.clone())["policy_observation"]  # one unseen in-key serves the hold and the flag
+    assert held[:, 7].tolist() == [0.0, 1.0, 1.0] and held[:, -1].tolist() == [1.0, 0.0, 0.0]
+
+
+def test_searching_flag_matches_a_plain_loop_over_sightings():
+    cfg = EnvConfig(max_steps=150)
+    env = make_env(cfg, {"search_flag": True}, num_envs=16, seed=4)
+    td = env.rollout(150, PriorPolicy(), break_when_any_done=False)
+    vis = torch.cat((td["target_visible"][:, :1, 0], td["next", "target_visible"][..., 0]), dim=1)
+    flag = torch.cat((td["policy_observation"][:, :1, -1], td["next", "policy_observation"][..., -1]), dim=1)
+    assert vis.any() and not vis[:, 0].all()
+    for w in range(vis.shape[0]):
+        seen = False
+        for t in range(vis.shape[1]):
+            seen = seen or bool(vis[w, t])
+            assert float(flag[w, t]) == (0.0 if seen else 1.0), (w, t)
+
+
+def test_gate_holds_the_prior_until_the_first_sighting_and_opens_after_a_loss():
+    env = make_env(EnvConfig(max_steps=200), {"search_flag": True}, num_envs=16, seed=2)
+    actor = make_actor(GATE, env)
+    (bound,) = [m for m in actor.modules() if isinstance(m, ActionBound)]
+    td = env.rollout(200, PriorPolicy(), break_when_any_done=False)
+    obs = td["policy_observation"].reshape(-1, 31)
+    torch.manual_seed(0)
+    with torch.no_grad():
+        for p in actor.parameters():
+            p.add_(0.5 * torch.randn_like(p))
+        out = bound(obs)
+    pi0 = prior_action(obs, 12, 10.0, 1.0)
+    searching, free = obs[:, -1] > 0.5, (obs[:, 28:30] < 0.5).all(dim=1)
+    assert (searching & free).any()
+    torch.testing.assert_close(out[searching], pi0[searching], atol=1e-5, rtol=0)  # the search is the prior's
+    lost = ~searching & free  # seen before, now neither target nor obstacle in view: the correction decides
+    assert lost.any() and not torch.allclose(out[lost], pi0[lost], atol=1e-2)
+    ungated = make_actor({**GATE, "correction_gate": "target_or_obstacle"}, env)
+    (plain,) = [m for m in ungated.modules() if isinstance(m, ActionBound)]
+    assert plain.gate_open(obs[searching & free]).all()  # without the new gate the search states are open
+
+
+def test_gate_without_the_flag_and_a_bad_flag_name_their_keys():
+    env = make_env(EnvConfig(max_steps=20), None, num_envs=2, seed=0)
+    with pytest.raises(ValueError, match=r"^algo.correction_gate='target_obstacle_search': .*state.search_flag=true"):
+        make_actor(GATE, env)
+    with pytest.raises(ValueError, match=r"^state.search_flag='yes'"):
+        make_state_transforms(EnvConfig(), {"search_flag": "yes"})
