@@ -101,3 +101,19 @@ def test_weight_simple_trades_the_simplest_function_for_the_best_fit():
     best, simplest = fitted(0.0), fitted(1.0)
     assert best["function"] == "sin" and best["r2"] > 0.99
     assert simplest["function"] == "0"
+
+
+def test_correction_map_reads_the_prior_from_the_window_columns_not_the_width(tmp_path, monkeypatch):
+    """A density patch and the searching flag widen the state: pi0's window count must still be 12."""
+    import torch
+
+    from uav_torchrl import explain
+    from uav_torchrl.transforms import state_feature_names
+
+    names = state_feature_names(12, search=True, density_cells=4, searching=True)
+    seen = []
+    real = explain.prior_action
+    monkeypatch.setattr(explain, "prior_action", lambda s, w, k, m: seen.append(w) or real(s, w, k, m))
+    states = torch.randn(64, len(names))
+    explain._plot_correction(lambda s: torch.zeros(len(s), 1), states, names, 1.0, tmp_path / "map.png")
+    assert seen == [12, 12] and (tmp_path / "map.png").exists()

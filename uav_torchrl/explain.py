@@ -131,8 +131,9 @@ def _plot_correction(
     actor: nn.Module, states: torch.Tensor, names: list[str], omega_max: float, path: Path
 ) -> list[str]:
     """pi - pi0 over the two inputs it varies with most (others at their median state), as a heat map."""
+    windows = sum(n.startswith("h_") for n in names) // 2  # not read from the width: the patch, the flag follow
     with torch.no_grad():
-        corr = (actor(states) - prior_action(states, (states.shape[-1] - 6) // 2, 10.0, omega_max)).squeeze(-1)
+        corr = (actor(states) - prior_action(states, windows, 10.0, omega_max)).squeeze(-1)
     x = states.double()
     cov = ((x - x.mean(0)) * (corr.double() - corr.double().mean())[:, None]).mean(0).abs()
     score = cov / x.std(0).clamp(min=1e-9)  # |correlation| times the correction's spread
@@ -144,7 +145,7 @@ def _plot_correction(
     ga, gb = torch.meshgrid(a, b, indexing="ij")
     grid[:, top[0]], grid[:, top[1]] = ga.flatten(), gb.flatten()
     with torch.no_grad():
-        z = (actor(grid) - prior_action(grid, (grid.shape[-1] - 6) // 2, 10.0, omega_max)).reshape(60, 60)
+        z = (actor(grid) - prior_action(grid, windows, 10.0, omega_max)).reshape(60, 60)
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4.5))
     mesh = ax.pcolormesh(a.numpy(), b.numpy(), z.T.numpy(), cmap="RdBu_r", shading="auto")
