@@ -37,6 +37,28 @@ def flag_inputs(**extra: torch.Tensor):
     return TensorDict({**base, **extra}, batch_size=[3])
 
 
+def perturbed_gate_rollout(state: dict, algo: dict, steps: int, seed: int = 2):
+    """The prior's own rollout (16 worlds) and a gated KbDDPG actor with randomly perturbed weights on its states:
+    (rollout, states [N, width], the actor's actions, the paper prior's actions), for the correction-gate tests."""
+    from uav_torchrl.algos import make_actor, make_env
+    from uav_torchrl.algos.diagnostics import prior_action
+    from uav_torchrl.algos.factory import ActionBound
+    from uav_torchrl.baselines import PriorPolicy
+    from uav_torchrl.envs import EnvConfig
+
+    env = make_env(EnvConfig(max_steps=steps), state, num_envs=16, seed=seed)
+    actor = make_actor(algo, env)
+    (bound,) = [m for m in actor.modules() if isinstance(m, ActionBound)]
+    td = env.rollout(steps, PriorPolicy(), break_when_any_done=False)
+    obs = td["policy_observation"].reshape(-1, td["policy_observation"].shape[-1])
+    torch.manual_seed(0)
+    with torch.no_grad():
+        for p in actor.parameters():
+            p.add_(0.5 * torch.randn_like(p))
+        out = bound(obs)
+    return td, obs, out, prior_action(obs, 12, 10.0, 1.0)
+
+
 @pytest.fixture
 def make_empty_env():
     return empty_env

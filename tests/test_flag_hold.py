@@ -4,11 +4,9 @@ from __future__ import annotations
 
 import pytest
 import torch
-from conftest import flag_inputs
+from conftest import flag_inputs, perturbed_gate_rollout
 from test_train import ALGO
 
-from uav_torchrl.algos import make_actor, make_env
-from uav_torchrl.algos.diagnostics import prior_action
 from uav_torchrl.algos.factory import ActionBound
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
@@ -45,17 +43,9 @@ def test_flag_hold_keeps_the_target_flag_on_for_k_steps_after_a_loss():
 
 
 def test_gate_with_flag_hold_flies_the_prior_for_k_steps_after_a_loss():
-    env = make_env(EnvConfig(max_steps=120), {"flag_hold": 10}, num_envs=16, seed=2)
-    actor = make_actor({**ALGO, "correction_gate": "target"}, env)
-    (bound,) = [m for m in actor.modules() if isinstance(m, ActionBound)]
-    td = env.rollout(120, PriorPolicy(), break_when_any_done=False)
-    obs, unseen = td["policy_observation"].reshape(-1, 30), td["target_unseen_steps"].reshape(-1)
-    torch.manual_seed(0)
-    with torch.no_grad():
-        for p in actor.parameters():
-            p.add_(0.5 * torch.randn_like(p))
-        out = bound(obs)
-    pi0 = prior_action(obs, 12, 10.0, 1.0)
+    td, obs, out, pi0 = perturbed_gate_rollout({"flag_hold": 10}, {**ALGO, "correction_gate": "target"}, 120)
+    unseen = td["target_unseen_steps"].reshape(-1)
+    assert obs.shape[-1] == 30
     recent = (unseen >= 1) & (unseen <= 10)
     assert recent.any()
     torch.testing.assert_close(out[recent], pi0[recent], atol=1e-5, rtol=0)  # lost, but within the hold

@@ -5,11 +5,10 @@ from __future__ import annotations
 
 import pytest
 import torch
-from conftest import flag_inputs
+from conftest import flag_inputs, perturbed_gate_rollout
 from test_train import ALGO
 
 from uav_torchrl.algos import make_actor, make_env
-from uav_torchrl.algos.diagnostics import prior_action
 from uav_torchrl.algos.factory import ActionBound
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
@@ -48,22 +47,14 @@ def test_searching_flag_matches_a_plain_loop_over_sightings():
 
 
 def test_gate_holds_the_prior_until_the_first_sighting_and_opens_after_a_loss():
-    env = make_env(EnvConfig(max_steps=200), {"search_flag": True}, num_envs=16, seed=2)
-    actor = make_actor(GATE, env)
-    (bound,) = [m for m in actor.modules() if isinstance(m, ActionBound)]
-    td = env.rollout(200, PriorPolicy(), break_when_any_done=False)
-    obs = td["policy_observation"].reshape(-1, 31)
-    torch.manual_seed(0)
-    with torch.no_grad():
-        for p in actor.parameters():
-            p.add_(0.5 * torch.randn_like(p))
-        out = bound(obs)
-    pi0 = prior_action(obs, 12, 10.0, 1.0)
+    td, obs, out, pi0 = perturbed_gate_rollout({"search_flag": True}, GATE, 200)
+    assert obs.shape[-1] == 31
     searching, free = obs[:, -1] > 0.5, (obs[:, 28:30] < 0.5).all(dim=1)
     assert (searching & free).any()
     torch.testing.assert_close(out[searching], pi0[searching], atol=1e-5, rtol=0)  # the search is the prior's
     lost = ~searching & free  # seen before, now neither target nor obstacle in view: the correction decides
     assert lost.any() and not torch.allclose(out[lost], pi0[lost], atol=1e-2)
+    env = make_env(EnvConfig(max_steps=200), {"search_flag": True}, num_envs=1, seed=2)
     ungated = make_actor({**GATE, "correction_gate": "target_or_obstacle"}, env)
     (plain,) = [m for m in ungated.modules() if isinstance(m, ActionBound)]
     assert plain.gate_open(obs[searching & free]).all()  # without the new gate the search states are open
