@@ -64,5 +64,7 @@ def test_gate_without_the_flag_and_a_bad_flag_name_their_keys():
     env = make_env(EnvConfig(max_steps=20), None, num_envs=2, seed=0)
     with pytest.raises(ValueError, match=r"^algo.correction_gate='target_obstacle_search': .*state.search_flag=true"):
         make_actor(GATE, env)
+    with pytest.raises(ValueError, match=r"^never_seen_after=0: state.search_flag needs the env's max_steps"):
+        PolicyObservation(1, in_keys=("h", "o", "g", "ov", "tv", "u"), search_flag=True)
     with pytest.raises(ValueError, match=r"^state.search_flag='yes'"):
         make_state_transforms(EnvConfig(), {"search_flag": "yes"})

@@ -29,7 +29,7 @@ from torch import nn
 
 from uav_torchrl.algos import agent_from_checkpoint
 from uav_torchrl.algos.checkpoint import TrainedAgent
-from uav_torchrl.algos.diagnostics import _rollout, agent_state_names, prior_action
+from uav_torchrl.algos.diagnostics import _rollout, prior_action
 from uav_torchrl.algos.factory import OBS, ActionBound, action_bound_of
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.files import atomic_write, pyplot, save_figure, write_json
@@ -184,7 +184,7 @@ def explain(
                 f"fit_worlds={fit_worlds}: fewer than 2 states with the correction gate open in the fit or check "
                 "worlds (the target or an obstacle was always in view); use more fit_worlds"
             )
-    names = agent_state_names(agent, obs.shape[-1], env_config)
+    names = agent.state_names(env_config)
     pick = torch.randperm(len(fit_states), generator=torch.Generator().manual_seed(0))[:MAX_FIT_STATES]
     edges = symbolic_fit(model, fit_states[pick], weight_simple=weight_simple)
     expr = formula_of(model, names)

@@ -162,6 +162,10 @@ class TrainedAgent:
         transforms = make_state_transforms(env_config, self.state_config, predicted=self.predict is not None)
         return TensorDictSequential(transforms, self.actor)
 
+    def state_names(self, env_config: EnvConfig) -> list[str]:
+        """The column names of the policy state this agent reads, from its own state extraction (not the width)."""
+        return make_state_transforms(self.env_config(env_config), self.state_config)[-1].feature_names
+
 
 def agent_from_checkpoint(
     path: str, env_config: EnvConfig, hold_prior: int = 0, actor_weights: str = "auto"
@@ -205,8 +209,10 @@ def agent_from_state(
         if name != "kbddpg":
             raise ValueError(f"hold_prior={hold_prior}: needs a kbddpg checkpoint (a prior to hold), got {name!r}")
         # the target gate, kept with the obstacle one where the agent was trained with both
-        trained_gate = cfg["algo"].get("correction_gate")
-        keep = trained_gate in ("target_or_obstacle", "target_obstacle_search")  # they hold the target gate too
+        from uav_torchrl.algos.factory import GATES
+
+        trained_gate = str(cfg["algo"].get("correction_gate", "none"))
+        keep = "target_visible" in GATES.get(trained_gate, ())  # a trained gate that holds the target gate too
         cfg["algo"] = {**cfg["algo"], "correction_gate": trained_gate if keep else "target"}
         cfg["state"] = {**cfg["state"], "flag_hold": int(hold_prior)}
     trained_env = EnvConfig.from_any(cfg["env"])  # fills keys added after the checkpoint was written

@@ -23,7 +23,7 @@ from uav_torchrl.algos.checkpoint import TrainedAgent
 from uav_torchrl.algos.factory import OBS, PRIVILEGED, action_bound_of, blocked_mask
 from uav_torchrl.baselines.prior import _PriorHeadingRate
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
-from uav_torchrl.transforms import feature_names_for, state_feature_names
+from uav_torchrl.transforms import state_feature_names
 
 #: the Monte-Carlo return of a step is compared with Q only when it is exact (the episode terminated)
 #: or at least TAIL_STEPS steps of the episode follow it, so the truncated tail weighs at most
@@ -68,12 +68,6 @@ def prior_action(obs: torch.Tensor, num_windows: int, k_p: float, omega_max: flo
     return prior_raw(obs, num_windows, k_p).clamp(-omega_max, omega_max)
 
 
-def agent_state_names(agent: TrainedAgent, width: int, env_config: EnvConfig) -> list[str]:
-    """The column names of ``agent``'s policy state ``width`` wide (its density patch, its ``state.search_flag``)."""
-    searching = bool((agent.state_config or {}).get("search_flag", False))
-    return feature_names_for(width, env_config.density_cells, searching=searching)
-
-
 def _agent_env(
     agent: TrainedAgent,
     env_config: EnvConfig,
@@ -98,6 +92,8 @@ def _rollout(
     alive = torch.ones(episodes, dtype=torch.bool, device=env.device)
     keys = ("obs", "action", "reward", "alive", "terminated", "free", "heading")
     rec: dict[str, list[torch.Tensor]] = {k: [] for k in keys}
+    names = agent.state_names(env_config)
+    flag_columns = [names.index("obstacle_visible"), names.index("target_visible")]  # flags as the actor sees them
     for _ in range(env_config.max_steps):
         td = policy(td)
         nxt = env.step(td)["next"]
@@ -106,9 +102,7 @@ def _rollout(
         rec["reward"].append(nxt["reward"][:, 0])
         rec["alive"].append(alive.clone())
         rec["terminated"].append(nxt["terminated"][:, 0] & alive)
-        names = agent_state_names(agent, td[OBS].shape[-1], env_config)  # flags as the actor sees them
-        flags = td[OBS][:, [names.index("obstacle_visible"), names.index("target_visible")]]
-        rec["free"].append((flags == 0).all(dim=1))
+        rec["free"].append((td[OBS][:, flag_columns] == 0).all(dim=1))
         rec["heading"].append(td["uav_heading"][:, 0].clone())
         if PRIVILEGED in td.keys():  # what an asymmetric critic reads beside the state
             rec.setdefault("privileged", []).append(td[PRIVILEGED].clone())
@@ -180,7 +174,7 @@ def held_out_diagnostics(
         out["policy_shift_free"] = float(correction[free].abs().mean())
         out["correction_mean_free"] = float(correction[free].mean())
         out["correction_compass_r"] = compass_r(correction[free], rec["heading"][alive][free])
-        names = agent_state_names(agent, obs.shape[-1], agent.env_config(env_config))
+        names = agent.state_names(env_config)
         if "phi_s" in names:  # a search cue in the state: does the learned correction steer by it?
             out["correction_cue_r"] = pearson_r(correction[free], obs[free, names.index("phi_s")])
     out["prior_saturated_share"] = float((raw0.abs() > omega_max).float().mean())

@@ -194,6 +194,10 @@ class PolicyObservation(_StatelessTransform):
         self.cue_gate = cue_gate
         if not isinstance(search_flag, bool):
             raise ValueError(f"state.search_flag={search_flag!r}: must be true or false")
+        if search_flag and never_seen_after < 1:
+            raise ValueError(
+                f"never_seen_after={never_seen_after!r}: state.search_flag needs the env's max_steps (>= 1)"
+            )
         self.search_flag, self.never_seen_after = search_flag, int(never_seen_after)
         unseen = self.flag_hold > 0 or search_flag
         extra = len(in_keys) - 5 - (self.density_cells > 0) - unseen
