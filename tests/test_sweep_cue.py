@@ -143,3 +143,32 @@ def test_sweep_until_is_validated():
         EnvConfig(sweep_cue=True, sweep_until="never").validate()
     with pytest.raises(ValueError, match=r"^env.sweep_until='first_sighting': needs env.sweep_cue=true"):
         EnvConfig(sweep_until="first_sighting").validate()
+
+
+def test_with_sensing_noise_the_sweep_prior_and_the_planner_differ_only_at_the_range_boundary():
+    # session 31: with the default noise on (rho_o, phi_o) the obstacle flag (true distance <= R) can come with a
+    # reading rho_o >= R; the prior avoids whenever the flag is up, the planner only for rho_o < avoid_range = R.
+    # Those steps are the only ones where the two searches differ; with avoid_range above every reading, none.
+    env = UAVSearchTrackEnv(num_envs=24, seed=7, sweep_cue=True)
+    state_of = make_state_transforms(env.config, {"normalise": False})
+    planner = CoveragePathPlanner(env.config)
+    wide = CoveragePathPlanner(env.config, avoid_range=env.config.fov_radius + 1.0)  # same flight, same cursor
+    td = env.reset()
+    boundary = free = 0
+    for _ in range(300):
+        state = state_of(td.clone())["policy_observation"]
+        phi_o, phi_g, phi_s, tv = state[:, -6], state[:, -4], state[:, -1], state[:, -2]
+        prior = (phi_g - 10 * phi_o + 2 * phi_s).clamp(-1, 1)
+        wide_action = wide(td.clone())["action"][:, 0]
+        td = planner(td)
+        searching = tv == 0
+        edge = td["obstacle_visible"][:, 0] & (td["obstacle_obs"][:, 0] >= env.config.fov_radius) & searching
+        same = searching & ~edge
+        torch.testing.assert_close(prior[same], td["action"][same, 0])
+        torch.testing.assert_close(prior[searching], wide_action[searching])
+        boundary += int((edge & ((prior - td["action"][:, 0]).abs() > 1e-6)).sum())
+        free += int(same.sum())
+        td = env.step(td)["next"]
+        if td["done"].any():
+            break
+    assert free > 3000 and boundary >= 5, (free, boundary)  # the boundary steps happen and are where the two differ
