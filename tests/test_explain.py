@@ -115,5 +115,38 @@ def test_correction_map_reads_the_prior_from_the_window_columns_not_the_width(tm
     real = explain.prior_action
     monkeypatch.setattr(explain, "prior_action", lambda s, w, k, m: seen.append(w) or real(s, w, k, m))
     states = torch.randn(64, len(names))
-    explain._plot_correction(lambda s: torch.zeros(len(s), 1), states, names, 1.0, tmp_path / "map.png")
+    reference = explain.paper_prior_reference(names, 1.0)
+    explain._plot_correction(lambda s: torch.zeros(len(s), 1), reference, states, names, tmp_path / "map.png")
     assert seen == [12, 12] and (tmp_path / "map.png").exists()
+
+
+def test_correction_map_of_a_kbddpg_actor_is_measured_from_its_own_compiled_prior():
+    """A sweep prior's 2*phi_s is the start, not learned correction (session 31: it was measured from the paper's)."""
+    import torch
+    from test_train import ALGO
+
+    from uav_torchrl import explain
+    from uav_torchrl.algos import make_actor, make_env
+    from uav_torchrl.algos.checkpoint import TrainedAgent
+
+    cfg = EnvConfig(sweep_cue=True)
+    algo = {**ALGO, "prior": "phi_g - 10*phi_o + 2*phi_s"}
+    actor = make_actor(algo, make_env(cfg, None, num_envs=1, seed=0))
+    torch.manual_seed(0)
+    with torch.no_grad():  # as if trained: the reference must not be the actor itself
+        for p in actor.parameters():
+            p.add_(0.5 * torch.randn_like(p))
+    agent = TrainedAgent(actor, None, observed_env={"sweep_cue": True}, algo=algo)
+    names = agent.state_names(cfg)
+    states = torch.rand(256, len(names)) * 2 - 1
+    col = {n: states[:, names.index(n)] for n in ("phi_g", "phi_o", "phi_s")}
+    reference, label = explain.correction_reference(agent, "never-read.pt", cfg, names)
+    expected = (col["phi_g"] - 10 * col["phi_o"] + 2 * col["phi_s"]).clamp(-1, 1)
+    with torch.no_grad():
+        torch.testing.assert_close(reference(states)[:, 0], expected, atol=1e-5, rtol=0)
+        assert (actor.module(states)[:, 0] - expected).abs().max() > 1e-2
+    assert "2*phi_s" in label
+    paper = explain.paper_prior_reference(names, 1.0)(states)[:, 0]
+    torch.testing.assert_close(paper, (col["phi_g"] - 10 * col["phi_o"]).clamp(-1, 1))
+    kan = TrainedAgent(actor, None, observed_env={"sweep_cue": True}, algo={**algo, "name": "kan_ddpg"})
+    assert "paper's prior" in explain.correction_reference(kan, "never-read.pt", cfg, names)[1]

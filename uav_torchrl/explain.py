@@ -7,8 +7,9 @@ activations the actor produces on the fixed suite's states; an edge whose output
 to 0), while the edges of the compiled prior stay the prior's. The resulting formula (sympy, LaTeX, plain
 text) is checked against the actor on held-out suite states (R^2, max |error|) and flown as a policy on the
 fixed evaluation suite beside the actor itself. Also written: pykan's network plot and a plot of the learned
-correction pi - pi0 over the two inputs it depends on most. On an untrained KbDDPG actor the formula is the
-prior, clip(phi_g - 10 phi_o).
+correction pi - pi0 over the two inputs it depends on most (pi0: a KbDDPG actor's own start, whatever prior was
+compiled into it; the paper's prior for KAN-DDPG). On an untrained KbDDPG actor the formula is the prior,
+clip(phi_g - 10 phi_o).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import io
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -127,13 +129,36 @@ def _agreement(actor_action: torch.Tensor, formula_action: torch.Tensor) -> dict
     }
 
 
-def _plot_correction(
-    actor: nn.Module, states: torch.Tensor, names: list[str], omega_max: float, path: Path
-) -> list[str]:
-    """pi - pi0 over the two inputs it varies with most (others at their median state), as a heat map."""
+def paper_prior_reference(names: list[str], omega_max: float) -> Callable[[torch.Tensor], torch.Tensor]:
+    """pi0 = clip(phi_g - 10 phi_o) on states with columns ``names`` (the reference of a prior-free KAN actor)."""
     windows = sum(n.startswith("h_") for n in names) // 2  # not read from the width: the patch, the flag follow
+    return lambda states: prior_action(states, windows, 10.0, omega_max)
+
+
+def correction_reference(
+    agent: TrainedAgent, checkpoint: str, env_config: EnvConfig, names: list[str]
+) -> tuple[Callable[[torch.Tensor], torch.Tensor], str]:
+    """(pi0, what it is) for the correction map: a KbDDPG actor's own start (its compiled ``algo.prior``, a sweep
+    term included), else the paper's prior clip(phi_g - 10 phi_o)."""
+    from uav_torchrl.evaluate import start_agent_from_checkpoint
+
+    if agent.algo is not None and agent.algo.get("name") == "kbddpg":
+        start = start_agent_from_checkpoint(checkpoint, env_config, agent).actor.module
+        return start, f"the actor's start, clip({agent.algo.get('prior', 'phi_g-10*phi_o')})"
+    return paper_prior_reference(names, float(env_config.omega_max)), "the paper's prior, clip(phi_g - 10*phi_o)"
+
+
+def _plot_correction(
+    actor: nn.Module,
+    reference: Callable[[torch.Tensor], torch.Tensor],
+    states: torch.Tensor,
+    names: list[str],
+    path: Path,
+) -> dict[str, Any]:
+    """pi - pi0 over the two inputs it varies with most (others at their median state), as a heat map; returns
+    those two inputs and the mean |pi - pi0| over ``states``."""
     with torch.no_grad():
-        corr = (actor(states) - prior_action(states, windows, 10.0, omega_max)).squeeze(-1)
+        corr = (actor(states) - reference(states)).squeeze(-1)
     x = states.double()
     cov = ((x - x.mean(0)) * (corr.double() - corr.double().mean())[:, None]).mean(0).abs()
     score = cov / x.std(0).clamp(min=1e-9)  # |correlation| times the correction's spread
@@ -145,7 +170,7 @@ def _plot_correction(
     ga, gb = torch.meshgrid(a, b, indexing="ij")
     grid[:, top[0]], grid[:, top[1]] = ga.flatten(), gb.flatten()
     with torch.no_grad():
-        z = (actor(grid) - prior_action(grid, windows, 10.0, omega_max)).reshape(60, 60)
+        z = (actor(grid) - reference(grid)).reshape(60, 60)
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4.5))
     mesh = ax.pcolormesh(a.numpy(), b.numpy(), z.T.numpy(), cmap="RdBu_r", shading="auto")
@@ -154,7 +179,7 @@ def _plot_correction(
     ax.set_ylabel(names[top[1]])
     ax.set_title("learned correction (other inputs at their median)")
     save_figure(fig, path)
-    return [names[i] for i in top]
+    return {"inputs": [names[i] for i in top], "mean_abs": float(corr.abs().mean())}
 
 
 def explain(
@@ -222,9 +247,9 @@ def explain(
             out / "formula.txt", f"omega = clip({expr}, {float(bound.low[0]):g}, {float(bound.high[0]):g}){gate}\n"
         )
         atomic_write(out / "formula.tex", f"\\omega = \\mathrm{{clip}}\\left({sympy.latex(expr)}\\right)\n")
-        result["correction_inputs"] = _plot_correction(
-            agent.actor.module, obs, names, float(env_config.omega_max), out / "correction.png"
-        )
+        reference, result["correction_reference"] = correction_reference(agent, checkpoint, env_config, names)
+        correction = _plot_correction(agent.actor.module, reference, obs, names, out / "correction.png")
+        result["correction_inputs"], result["correction_mean_abs"] = correction["inputs"], correction["mean_abs"]
         try:
             with contextlib.redirect_stdout(io.StringIO()):
                 model.save_act = True
