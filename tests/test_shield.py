@@ -100,8 +100,11 @@ def test_the_flown_rate_is_the_commanded_one_if_clear_else_the_nearest_clear_the
         assert flown == pytest.approx(omega)
     else:
         best = max(clear)
-        want = min((abs(c - omega), c) for c, k in zip(cands, clear, strict=True) if k == best)[1]
-        assert flown == pytest.approx(want, abs=1e-6)
+        longest = [c for c, k in zip(cands, clear, strict=True) if k == best]
+        gap = min(abs(c - omega) for c in longest)
+        # rates equally near in float32 (omega ~ 0 between -0.6 and +0.6) are a tie the env may break either way
+        nearest = [c for c in longest if abs(c - omega) - gap < 1e-6]
+        assert any(flown == pytest.approx(c, abs=1e-6) for c in nearest), (flown, nearest)
 
 
 @settings(max_examples=25, deadline=None)
