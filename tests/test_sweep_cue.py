@@ -41,6 +41,13 @@ def test_sweep_cue_is_the_bearing_of_the_planners_waypoint_while_the_planner_fli
     assert t > 100 and len(seen) > 12  # the cursor went round many waypoints
 
 
+def sweep_prior(state_of, td):
+    """(clip(phi_g - 10 phi_o + 2 phi_s), target_visible) on ``td``'s policy state, its columns read by name."""
+    state = state_of(td.clone())["policy_observation"]
+    col = dict(zip(state_of[-1].feature_names, state.unbind(-1), strict=True))
+    return (col["phi_g"] - 10 * col["phi_o"] + 2 * col["phi_s"]).clamp(-1, 1), col["target_visible"]
+
+
 def test_prior_with_the_sweep_cue_steers_as_the_planner_while_no_target_is_seen():
     env = UAVSearchTrackEnv(num_envs=8, seed=5, sweep_cue=True, sigma_g=0.0, sigma_o=0.0)
     state_of = make_state_transforms(env.config, {"normalise": False})
@@ -48,9 +55,7 @@ def test_prior_with_the_sweep_cue_steers_as_the_planner_while_no_target_is_seen(
     td = env.reset()
     compared = 0
     for _ in range(200):
-        state = state_of(td.clone())["policy_observation"]
-        phi_o, phi_g, phi_s, tv = state[:, -6], state[:, -4], state[:, -1], state[:, -2]
-        prior = (phi_g - 10 * phi_o + 2 * phi_s).clamp(-1, 1)
+        prior, tv = sweep_prior(state_of, td)
         td = planner(td)
         free = tv == 0
         torch.testing.assert_close(prior[free], td["action"][free, 0])
@@ -156,9 +161,7 @@ def test_with_sensing_noise_the_sweep_prior_and_the_planner_differ_only_at_the_r
     td = env.reset()
     boundary = free = 0
     for _ in range(300):
-        state = state_of(td.clone())["policy_observation"]
-        phi_o, phi_g, phi_s, tv = state[:, -6], state[:, -4], state[:, -1], state[:, -2]
-        prior = (phi_g - 10 * phi_o + 2 * phi_s).clamp(-1, 1)
+        prior, tv = sweep_prior(state_of, td)
         wide_action = wide(td.clone())["action"][:, 0]
         td = planner(td)
         searching = tv == 0
