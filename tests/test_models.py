@@ -40,6 +40,32 @@ def test_other_priors_compile_exactly(expr):
     assert torch.allclose(LeanKAN(model)(x)[:, 0], ref, atol=1e-4)
 
 
+@pytest.mark.parametrize(
+    "expr",
+    [
+        "phi_g - 10*phi_o + 10*phi_o*target_visible",  # a multiplication node beside sum nodes
+        "phi_g*phi_o*target_visible + rho_g*rho_o",  # two multiplication nodes of arity 3 and 2, no sum node
+    ],
+)
+def test_priors_with_products_compile_into_multiplication_nodes_that_lean_evaluates(expr):
+    import sympy
+
+    model = build_prior_kan(expr, NAMES)
+    assert model.width[1][1] >= 1  # the compiler built multiplication nodes
+    x = torch.rand(256, len(NAMES)) * 4 - 2
+    fn = sympy.lambdify([sympy.Symbol(n) for n in NAMES], parse_prior(expr, NAMES), "numpy")
+    ref = torch.tensor(fn(*x.T.double().numpy()), dtype=torch.float32)
+    lean = LeanKAN(model)
+    assert torch.allclose(lean(x)[:, 0], ref, atol=1e-4)
+    with torch.no_grad():  # trained splines (random coefficients): still pykan's function, products included
+        for layer in lean.layers:
+            layer.coef.normal_()
+            layer.scale_base.normal_()
+        exported = lean.to_pykan()
+        assert float((exported(x) - lean(x)).abs().max()) <= 1e-4
+        assert float((lean(x)[:, 0] - ref).abs().max()) > 1e-2
+
+
 def test_lean_equals_pykan_after_training_steps(compiled):
     lean = LeanKAN(compiled)
     opt = torch.optim.Adam(lean.parameters(), lr=0.05)

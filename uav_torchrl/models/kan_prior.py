@@ -88,10 +88,15 @@ def build_prior_kan(
 
 
 class _LeanLayer(nn.Module):
-    """One KAN layer: masked B-spline + base edges (vectorised) plus grouped fixed symbolic edges."""
+    """One KAN layer: masked B-spline + base edges (vectorised) plus grouped fixed symbolic edges, then
+    pykan's multiplication nodes: after the first ``dim_sum`` (sum) subnodes, each next ``arity`` subnodes
+    are multiplied into one node (``mult_arity``, empty for a sum-only layer)."""
 
-    def __init__(self, act, sym, subnode_scale, subnode_bias, node_scale, node_bias) -> None:
+    def __init__(
+        self, act, sym, subnode_scale, subnode_bias, node_scale, node_bias, dim_sum: int, mult_arity: Sequence[int] = ()
+    ) -> None:
         super().__init__()
+        self.dim_sum, self.mult_arity = int(dim_sum), tuple(int(a) for a in mult_arity)
         self.k = int(act.k)
         self.base_fun = act.base_fun
         self.register_buffer("grid", act.grid.detach().clone())
@@ -188,16 +193,32 @@ class _LeanLayer(nn.Module):
             z = aff[:, 2] * fun(aff[:, 0] * x[:, i_idx] + aff[:, 1]) + aff[:, 3]
             y = y.index_add(1, j_idx, m * z)
         y = self.subnode_scale * y + self.subnode_bias
+        if self.mult_arity:  # MultKAN.forward: products of consecutive subnodes after the sum nodes
+            products, at = [], self.dim_sum
+            for arity in self.mult_arity:
+                products.append(y[:, at : at + arity].prod(dim=1, keepdim=True))
+                at += arity
+            y = torch.cat([y[:, : self.dim_sum], *products], dim=1)
         return self.node_scale * y + self.node_bias
 
 
+def _mult_arities(model, layer: int) -> list[int]:
+    """The arity of each multiplication node of ``model``'s layer ``layer`` (pykan keeps one int for all
+    nodes when ``mult_homo``, else a list per layer); [] for a layer of sum nodes."""
+    count = int(model.width[layer][1])
+    if count == 0:
+        return []
+    if model.mult_homo:
+        return [int(model.mult_arity)] * count
+    return [int(a) for a in model.mult_arity[layer]]
+
+
 class LeanKAN(nn.Module):
-    """Vectorised twin of a pykan ``MultKAN`` with sum nodes only (what the compiler builds)."""
+    """Vectorised twin of a pykan ``MultKAN`` (what the compiler builds; a prior with a product, such as
+    ``phi_o*target_visible``, compiles into multiplication nodes)."""
 
     def __init__(self, model) -> None:
         super().__init__()
-        if any(w[1] > 0 for w in model.width):
-            raise ValueError("LeanKAN supports sum nodes only (the model has multiplication nodes)")
         # kept outside the module tree (a tuple is not registered): its parameters are not ours
         self._template = (copy.deepcopy(model),)
         self.input_id = model.input_id.detach().clone().long()
@@ -209,6 +230,8 @@ class LeanKAN(nn.Module):
                 model.subnode_bias[li],
                 model.node_scale[li],
                 model.node_bias[li],
+                dim_sum=int(model.width[li + 1][0]),
+                mult_arity=_mult_arities(model, li + 1),
             )
             for li in range(model.depth)
         )
