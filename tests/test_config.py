@@ -319,3 +319,18 @@ def test_coverage_reward_preset_sets_its_two_keys_over_the_default():
     )
     assert (plain.env.k5, plain.env.coverage_patch) == (0.0, False)
     assert (preset.env.k5, preset.env.coverage_patch) == (5.0, True)
+
+
+def test_coverage_pursuit_preset_is_coverage_reward_with_the_filter_and_the_pursuit_prior():
+    """+preset=coverage_pursuit (session 32) is the arm trained as `+preset=coverage_reward env.shield_horizon=2
+    "algo.prior='phi_g-10*phi_o+10*phi_o*target_visible*sqrt(rho_o)'"` in docs/learning.md, and nothing else."""
+    from uav_torchrl.train import validate
+
+    preset = _compose("train", ["+preset=coverage_pursuit"])
+    validate(preset)
+    prior = "phi_g - 10*phi_o + 10*phi_o*target_visible*sqrt(rho_o)"
+    assert OmegaConf.to_container(preset) == OmegaConf.to_container(
+        _compose("train", ["+preset=coverage_reward", "env.shield_horizon=2", f"algo.prior='{prior}'"])
+    )
+    assert (preset.env.k5, preset.env.coverage_patch, preset.env.shield_horizon) == (5.0, True, 2)
+    assert preset.algo.prior == prior != _compose("train").algo.prior
