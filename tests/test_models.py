@@ -45,6 +45,7 @@ def test_other_priors_compile_exactly(expr):
     [
         "phi_g - 10*phi_o + 10*phi_o*target_visible",  # a multiplication node beside sum nodes
         "phi_g*phi_o*target_visible + rho_g*rho_o",  # two multiplication nodes of arity 3 and 2, no sum node
+        "phi_g - 10*phi_o + 10*phi_o*target_visible*sqrt(rho_o)",  # session 32's tracking avoidance
     ],
 )
 def test_priors_with_products_compile_into_multiplication_nodes_that_lean_evaluates(expr):
@@ -53,6 +54,8 @@ def test_priors_with_products_compile_into_multiplication_nodes_that_lean_evalua
     model = build_prior_kan(expr, NAMES)
     assert model.width[1][1] >= 1  # the compiler built multiplication nodes
     x = torch.rand(256, len(NAMES)) * 4 - 2
+    ranges = [NAMES.index("rho_g"), NAMES.index("rho_o")]
+    x[:, ranges] = x[:, ranges].abs()  # ranges are >= 0 (a sqrt prior)
     fn = sympy.lambdify([sympy.Symbol(n) for n in NAMES], parse_prior(expr, NAMES), "numpy")
     ref = torch.tensor(fn(*x.T.double().numpy()), dtype=torch.float32)
     lean = LeanKAN(model)
