@@ -69,6 +69,18 @@ def test_priors_with_products_compile_into_multiplication_nodes_that_lean_evalua
         assert float((lean(x)[:, 0] - ref).abs().max()) > 1e-2
 
 
+def test_lean_evaluates_homogeneous_multiplication_nodes_as_pykan():
+    """pykan keeps one arity for every multiplication node when ``mult_homo`` (a KAN built by hand, not compiled)."""
+    from kan import MultKAN
+
+    torch.manual_seed(0)
+    model = MultKAN(width=[3, [1, 2], 1], mult_arity=2, auto_save=False, save_act=False)
+    assert model.mult_homo
+    x = torch.randn(64, 3)
+    with torch.no_grad():
+        assert float((model(x) - LeanKAN(model)(x)).abs().max()) <= 1e-5
+
+
 def test_lean_equals_pykan_after_training_steps(compiled):
     lean = LeanKAN(compiled)
     opt = torch.optim.Adam(lean.parameters(), lr=0.05)
