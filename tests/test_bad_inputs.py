@@ -169,6 +169,7 @@ RUN_BAD = {
         "compare_start": "yes",
         "hold_prior": -1,
         "actor_weights": "best",
+        "after_sighting": "always",
     },
     "rollout": {"num_envs": 0, "seed": -1, "policy": "fly", "k_p": -1.0, "picture": "no"},
     "explain": {"checkpoint": 3, "episodes": 0, "suite_seed": -1, "fit_worlds": 0, "weight_simple": 1.5},

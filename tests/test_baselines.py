@@ -103,3 +103,47 @@ def test_oracle_finds_every_target_quickly_without_occlusions():
     crossing = math.hypot(env.config.size, env.config.size) / env.config.uav_speed
     assert bool(m["search_success"].all())
     assert float(m["first_detection"].max()) < crossing
+
+
+def test_oracle_after_sighting_flies_the_policy_then_the_oracle_and_starts_over_each_episode():
+    """Step by step against a second planner and oracle fed the same states and a plain loop over sightings:
+    the planner's action until the target is first in view, the oracle's from then on, until a reset."""
+    from uav_torchrl.baselines import OracleAfterSighting, OraclePrior
+
+    env = UAVSearchTrackEnv(num_envs=6, seed=11, max_steps=400)
+    wrapped = OracleAfterSighting(CoveragePathPlanner(env.config), OraclePrior(k_p=0.0))
+    ref_planner, ref_oracle = CoveragePathPlanner(env.config), OraclePrior(k_p=0.0)
+    td = env.reset()
+    seen = [False] * 6
+    switched = searched = 0
+    for _ in range(400):
+        a_planner = ref_planner(td.clone())["action"]
+        a_oracle = ref_oracle(td.clone())["action"]
+        seen = [s or bool(v) for s, v in zip(seen, td["target_visible"][:, 0].tolist(), strict=True)]
+        expected = torch.stack([a_oracle[i] if seen[i] else a_planner[i] for i in range(6)])
+        td = wrapped(td)
+        assert torch.equal(td["action"], expected)
+        switched += sum(seen)
+        searched += 6 - sum(seen)
+        td = env.step(td)["next"]
+    assert switched > 0 and searched > 0
+    td = env.reset()  # a new episode: the flag starts over
+    fresh = CoveragePathPlanner(env.config)
+    unseen = ~td["target_visible"][:, 0] & torch.tensor(seen)  # seen last episode, not in view now
+    assert bool(unseen.any())
+    wrapped.policy = CoveragePathPlanner(env.config)
+    assert torch.equal(wrapped(td.clone())["action"][unseen], fresh(td.clone())["action"][unseen])
+
+
+def test_evaluate_after_sighting_keeps_the_search_and_holds_like_the_oracle():
+    """``after_sighting=oracle``: the planner's first detections, world by world, with the oracle's hold after."""
+    from uav_torchrl.envs import EnvConfig
+    from uav_torchrl.evaluate import evaluate_policy
+
+    cfg = EnvConfig(max_steps=250, shield_horizon=3)
+    _, plain = evaluate_policy("cpp", cfg, episodes=12, suite_seed=7)
+    _, ceiling = evaluate_policy("cpp", cfg, episodes=12, suite_seed=7, k_p=0.0, after_sighting="oracle")
+    assert torch.equal(plain["first_detection"].nan_to_num(-1), ceiling["first_detection"].nan_to_num(-1))
+    found = ~plain["first_detection"].isnan()
+    assert int(found.sum()) >= 4
+    assert float(ceiling["hold_rate"][found].mean()) > float(plain["hold_rate"][found].mean()) + 0.1

@@ -21,6 +21,7 @@ from tqdm import tqdm
 
 from uav_torchrl.algos import TrainedAgent, agent_from_checkpoint
 from uav_torchrl.algos.checkpoint import ACTOR_WEIGHTS
+from uav_torchrl.baselines import OracleAfterSighting
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.episodes import EPISODE_METRICS, run_batch
 from uav_torchrl.files import atomic_write, write_json
@@ -64,6 +65,7 @@ def evaluate_policy(
     device: str | torch.device | None = None,
     videos: int = 0,
     video_format: str = "mp4",
+    after_sighting: str = "policy",
 ) -> tuple[dict[str, dict[str, float]], dict[str, torch.Tensor]]:
     """Run ``episodes`` episodes of ``policy_name``; returns (summary with 95% CIs, per-episode metrics).
 
@@ -71,10 +73,12 @@ def evaluate_policy(
     target path, sensing noise, the random walk's turns): the suite is the same for any ``batch_size``, and
     the first k worlds of a larger suite are the k-world suite, so policies are compared on the same worlds.
     A trained ``agent`` (or the one in ``checkpoint``) runs behind the
-    state extraction and GP fill it was trained with.
+    state extraction and GP fill it was trained with. ``after_sighting="oracle"``: from each episode's first
+    sighting on, the oracle (true target bearing, ``k_p``) flies instead (:class:`OracleAfterSighting`, a ceiling).
     """
     episodes, batch_size = integer_at_least("episodes", episodes), integer_at_least("batch_size", batch_size)
     EVALUATE_KEYS["k_p"]("k_p", k_p)
+    EVALUATE_KEYS["after_sighting"]("after_sighting", after_sighting)
     # a bad checkpoint or an unknown name fails before any work; a trained actor is stateless and
     # loaded once, the named baselines are built per batch (the random walk is seeded per batch)
     if checkpoint is not None:  # the experiments' path: name a training filter this evaluation does not fly
@@ -104,6 +108,8 @@ def evaluate_policy(
             policy = trained
         else:
             policy = make_policy(policy_name, env_config, k_p=k_p, seed=suite_seed + b, world_seeds=seeds)
+        if after_sighting == "oracle":
+            policy = OracleAfterSighting(policy, make_policy("oracle", env_config, k_p=k_p))
         m = run_batch(
             env,
             policy,
@@ -227,6 +233,9 @@ def start_agent_from_checkpoint(
     return dataclasses.replace(trained, actor=make_actor(algo, shell))
 
 
+#: ``after_sighting``: ``policy`` flies the policy all episode, ``oracle`` the oracle from the first sighting on
+AFTER_SIGHTING = ("policy", "oracle")
+
 #: the run keys of conf/evaluate.yaml (env.* keys are EnvConfig's) and their checks
 EVALUATE_KEYS = {
     "policy": choice(*POLICIES),
@@ -244,6 +253,7 @@ EVALUATE_KEYS = {
     "device": device,
     "compare_start": boolean,
     "actor_weights": choice(*ACTOR_WEIGHTS),
+    "after_sighting": choice(*AFTER_SIGHTING),
 }
 
 
@@ -267,6 +277,7 @@ def main(cfg: DictConfig) -> dict[str, Any]:
     name = "checkpoint" if cfg.get("checkpoint") else str(cfg.policy)
     hold = int(cfg.get("hold_prior", 0))
     weights = str(cfg.get("actor_weights", "auto"))
+    after = str(cfg.get("after_sighting", "policy"))
     agent = agent_from_checkpoint(str(cfg.checkpoint), env_config, hold, weights) if cfg.get("checkpoint") else None
     for note in agent.dynamics_notes(env_config) if agent is not None else []:
         print(note)
@@ -286,6 +297,7 @@ def main(cfg: DictConfig) -> dict[str, Any]:
         device=device,
         videos=int(cfg.get("video", 0)),
         video_format=str(cfg.get("video_format", "mp4")),
+        after_sighting=after,
     )
     write_results(out, name, OmegaConf.to_container(cfg, resolve=True), summary, data)
     print(format_table(name, summary))
@@ -298,8 +310,10 @@ def main(cfg: DictConfig) -> dict[str, Any]:
             cfg.episodes,
             cfg.batch_size,
             suite_seed=int(cfg.suite_seed),
+            k_p=float(cfg.k_p),
             agent=start,
             device=device,
+            after_sighting=after,
         )  # the trained side is the evaluation above: same worlds for any batch_size
         result = paired_comparison(start_data, data, int(cfg.episodes), int(cfg.suite_seed))
         write_results(out / "start", "start", OmegaConf.to_container(cfg, resolve=True), start_summary, start_data)

@@ -2,12 +2,13 @@
 
 from uav_torchrl.envs.sweep import coverage_waypoints
 
-from .prior import OBSERVATION_SYMBOLS, OraclePrior, PriorPolicy, prior_expression
+from .prior import OBSERVATION_SYMBOLS, OracleAfterSighting, OraclePrior, PriorPolicy, prior_expression
 from .search import CoveragePathPlanner, RandomWalk
 
 __all__ = [
     "OBSERVATION_SYMBOLS",
     "CoveragePathPlanner",
+    "OracleAfterSighting",
     "OraclePrior",
     "PriorPolicy",
     "RandomWalk",

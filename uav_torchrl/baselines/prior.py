@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import sympy
 import torch
-from tensordict.nn import TensorDictModule
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModule, TensorDictModuleBase
 from torch import nn
 
 from uav_torchrl.envs import wrap_angle
@@ -72,3 +73,28 @@ class OraclePrior(TensorDictModule):
             in_keys=["uav_position", "uav_heading", "target_position", "obstacle_obs"],
             out_keys=["action"],
         )
+
+
+class OracleAfterSighting(TensorDictModuleBase):
+    """``policy`` until the target is first in view this episode, the ``oracle`` from then on (``evaluate
+    after_sighting=oracle``): a ceiling that keeps a policy's own search and gives it the oracle's hold, so a
+    policy's distance to the oracle splits into what its search and what its tracking cost. Not deployable:
+    the oracle reads the true target position."""
+
+    def __init__(self, policy: TensorDictModuleBase, oracle: TensorDictModuleBase) -> None:
+        super().__init__()
+        self.policy, self.oracle = policy, oracle
+        self.in_keys = sorted({*policy.in_keys, *oracle.in_keys, "step_count", "target_visible"}, key=str)
+        self.out_keys = ["action"]
+        self._seen: torch.Tensor | None = None
+
+    def forward(self, td: TensorDictBase) -> TensorDictBase:
+        visible = td["target_visible"][:, 0]
+        start = td["step_count"][:, 0] == 0
+        if self._seen is None or self._seen.shape != visible.shape:
+            self._seen = torch.zeros_like(visible)
+        self._seen = (self._seen & ~start) | visible
+        td = self.policy(td)  # every step, so a stateful policy (the planner's cursor) stays in step
+        oracle = self.oracle(td.select(*self.oracle.in_keys).clone())["action"]
+        td.set("action", torch.where(self._seen[:, None], oracle, td["action"]))
+        return td
