@@ -6,7 +6,7 @@ import math
 
 import pytest
 import torch
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from tensordict import TensorDict
 from torchrl.envs import TransformedEnv
@@ -341,3 +341,97 @@ def test_quadratic_acceleration_filter():
         assert float((c * (2.0 - 0.7 * t + 0.5 * a * t * t)).sum()) == pytest.approx(a, abs=1e-5)
     # white position noise of variance s^2 becomes s^2 * sum c^2: 6 for the second difference, 0.0476 for 7
     assert float((c * c).sum()) == pytest.approx(1 / 21, rel=1e-4)
+
+
+def _spiral_goals(anchor, uav, heading, spacing, v, steps):
+    """The spiral of predict.relocalise_steps by its definition, step by step in plain math: rings ``spacing`` apart
+    from half a spacing out, started at the UAV's angle round ``anchor``, turning its way, the goal 2 v ahead."""
+    b = spacing / (2 * math.pi)
+    rel = (uav[0] - anchor[0], uav[1] - anchor[1])
+    theta0 = math.atan2(rel[1], rel[0])
+    spin = 1.0 if rel[0] * math.sin(heading) - rel[1] * math.cos(heading) >= 0 else -1.0
+    turned, goals = 0.0, []
+    for _ in range(steps):
+        angle = turned + 2 * v / max(spacing / 2 + b * turned, 1.0)
+        r = spacing / 2 + b * angle
+        goals.append((anchor[0] + r * math.cos(theta0 + spin * angle), anchor[1] + r * math.sin(theta0 + spin * angle)))
+        turned += v / (spacing / 2 + b * turned)
+    return goals
+
+
+def test_relocalise_flies_a_spiral_round_the_last_prediction_for_n_steps_then_searches():
+    """predict.relocalise_steps: the target (x = 45 + 0.5 t) is tracked 8 steps, predicted 5 (m_max) at +0.5 x
+    per step to x = 51, then the bearing of the spiral round (51, 50) for N = 4 steps, then search."""
+    fill = TargetPredictorFill(
+        ConstantGP(w=4, m=3),
+        AccelerationDataset(w=4, m=3),
+        accel_window=3,
+        m_max=5,
+        learn=False,
+        relocalise_steps=4,
+        relocalise_spacing=15.0,
+    )
+    out = run_script(fill, [1] * 8 + [0] * 12)
+    assert [o[0] for o in out[8:]] == [PREDICT] * 9 + [SEARCH] * 3
+    assert all(o[1] for o in out[8:17]) and not any(o[1] for o in out[17:])
+    expected = _spiral_goals((51.0, 50.0), (50.0, 50.0), 0.0, 15.0, 3.0, 4)
+    for (rho, phi), (gx, gy) in zip((o[2].tolist() for o in out[13:17]), expected, strict=True):
+        assert 50.0 + rho * math.cos(phi) == pytest.approx(gx, abs=1e-3)  # the UAV at (50, 50), heading 0
+        assert 50.0 + rho * math.sin(phi) == pytest.approx(gy, abs=1e-3)
+    radii = [math.hypot(gx - 51.0, gy - 50.0) for gx, gy in expected]
+    assert radii[0] > 7.5 and radii == sorted(radii)  # outward from half a spacing
+    plain = run_script(  # relocalise_steps = 0 (the paper): search as soon as the prediction ends
+        TargetPredictorFill(ConstantGP(w=4, m=3), AccelerationDataset(w=4, m=3), accel_window=3, m_max=5, learn=False),
+        [1] * 8 + [0] * 12,
+    )
+    assert [o[0] for o in plain[8:]] == [PREDICT] * 5 + [SEARCH] * 7
+
+
+def test_relocalise_stops_at_a_sighting_and_a_new_loss_is_predicted_not_spiralled():
+    fill = TargetPredictorFill(
+        ConstantGP(w=4, m=3),
+        AccelerationDataset(w=4, m=3),
+        accel_window=3,
+        m_max=5,
+        learn=False,
+        relocalise_steps=50,
+    )
+    vis = [1] * 8 + [0] * 8 + [1] * 8 + [0] * 3
+    modes = [o[0] for o in run_script(fill, vis)]
+    assert modes[13:16] == [PREDICT] * 3  # the spiral
+    assert modes[16:24] == [TRACK] * 8
+    assert modes[24:] == [PREDICT] * 3 and int(fill.reloc_left[0]) == 0  # the GP's plan again
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    anchor=st.tuples(st.floats(20, 100), st.floats(20, 100)),
+    uav=st.tuples(st.floats(20, 100), st.floats(20, 100)),
+    heading=st.floats(-math.pi, math.pi),
+    spacing=st.floats(5.0, 24.0),
+)
+def test_relocalise_spiral_matches_its_definition_for_any_start(anchor, uav, heading, spacing):
+    rel = (uav[0] - anchor[0], uav[1] - anchor[1])
+    assume(abs(rel[0] * math.sin(heading) - rel[1] * math.cos(heading)) > 1e-3)  # the sense is a tie on the line
+    fill = TargetPredictorFill(
+        ConstantGP(w=4, m=3),
+        AccelerationDataset(w=4, m=3),
+        accel_window=3,
+        relocalise_steps=5,
+        relocalise_spacing=spacing,
+    )
+    fill._alloc(1, 50, torch.device("cpu"))
+    w = torch.tensor([0])
+    fill._start_spiral(w, torch.tensor([anchor]), torch.tensor([uav]), torch.tensor([heading]))
+    for gx, gy in _spiral_goals(anchor, uav, heading, spacing, 3.0, 5):
+        got = fill._spiral_point(w, 6.0)[0]
+        assert got.tolist() == pytest.approx([gx, gy], abs=1e-3)
+        fill.turned[w] += 3.0 / (spacing / 2 + spacing / (2 * math.pi) * fill.turned[w])
+
+
+def test_bad_relocalise_keys_are_named():
+    gp, ds = ConstantGP(w=4, m=3), AccelerationDataset(w=4, m=3)
+    with pytest.raises(ValueError, match="predict.relocalise_steps=-1"):
+        TargetPredictorFill(gp, ds, accel_window=3, relocalise_steps=-1)
+    with pytest.raises(ValueError, match="predict.relocalise_spacing=0"):
+        TargetPredictorFill(gp, ds, accel_window=3, relocalise_spacing=0.0)

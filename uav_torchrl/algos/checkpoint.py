@@ -93,6 +93,8 @@ ADDED_KEYS = {
     "algo.spline_grid": "unit",
     "env.k6": 0.0,
     "state.search_flag": False,
+    "predict.relocalise_steps": 0,
+    "predict.relocalise_spacing": 20.0,
 }
 #: which of a checkpoint's actors an evaluation flies (evaluate's ``actor_weights``): ``auto`` the run's product (the
 #: weight average where ``algo.actor_average`` > 0 kept one, else the last actor), ``last`` the last actor, ``average``

@@ -26,6 +26,8 @@ PREDICT_KEYS = (
     "accel_window",
     "velocity_window",
     "fallback_steps",
+    "relocalise_steps",
+    "relocalise_spacing",
 )
 
 
@@ -61,5 +63,7 @@ def make_fill(
         velocity_window=p["velocity_window"],
         accel_window=p["accel_window"],
         fallback_steps=int(p.get("fallback_steps", 0)),  # absent in checkpoints written before the key
+        relocalise_steps=int(p.get("relocalise_steps", 0)),  # likewise
+        relocalise_spacing=float(p.get("relocalise_spacing", 20.0)),
         **kw,
     )

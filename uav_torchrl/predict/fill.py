@@ -72,7 +72,11 @@ class TargetPredictorFill(Transform):
     yet) sends a loss straight to search mode: the paper's 0-sample row, as does a loss after fewer than
     ``w + accel_window - 1`` tracked steps (no full GP input). With ``fallback_steps`` = F > 0 (beyond the
     paper) such a loss is predicted instead for F steps at constant velocity, from the least-squares line
-    through the observed positions among the last ``velocity_window`` (zero velocity from one). Emits
+    through the observed positions among the last ``velocity_window`` (zero velocity from one). With
+    ``relocalise_steps`` = N > 0 (beyond the paper) a prediction that ends without a sighting hands over to an
+    outward spiral around its last point (rings ``relocalise_spacing`` cells apart, from half a spacing out,
+    flown at the UAV's speed in the sense it already turns): for up to N steps ``target_obs`` holds the bearing of
+    a point a few cells ahead on it, as a prediction (mode 2), so the prior's pursuit flies the spiral. Emits
     ``mode`` (0 search, 1 track, 2 predict), ``target_predicted`` and ``target_known`` (visible or predicted).
 
     Observed accelerations are logged per episode and given to ``dataset`` when the world resets;
@@ -92,6 +96,8 @@ class TargetPredictorFill(Transform):
         velocity_window: int = 4,
         accel_window: int = 7,
         fallback_steps: int = 0,
+        relocalise_steps: int = 0,
+        relocalise_spacing: float = 20.0,
     ) -> None:
         super().__init__(in_keys=["target_obs", "target_visible"], out_keys=["target_obs"])
         if (predictor.w, predictor.m) != (dataset.w, dataset.m):
@@ -114,8 +120,11 @@ class TargetPredictorFill(Transform):
         self.fallback_steps = integer_at_least("predict.fallback_steps", fallback_steps, minimum=0)
         if fallback_steps > m_max:
             raise ValueError(f"predict.fallback_steps={fallback_steps}: at most m_max = {m_max}")
+        self.relocalise_steps = integer_at_least("predict.relocalise_steps", relocalise_steps, minimum=0)
+        self.relocalise_spacing = positive_number("predict.relocalise_spacing", relocalise_spacing)
         self._since_fit = 0
         self._n = 0
+        self._v, self._size = 3.0, 125.0  # the env's UAV step and map side, read at reset
 
     # ---------------------------------------------------------------- state
     def _alloc(self, n: int, t_max: int, device: torch.device) -> None:
@@ -129,6 +138,11 @@ class TargetPredictorFill(Transform):
         self.plan = torch.full((n, self.m_max, 2), nan, device=device)
         self.plan_var = torch.full((n, self.m_max), math.inf, device=device)
         self._w = w
+        self.reloc_left = torch.zeros(n, dtype=torch.long, device=device)  # spiral steps left, 0 = none
+        self.anchor = torch.full((n, 2), nan, device=device)  # the spiral's centre
+        self.turned = torch.zeros(n, device=device)  # angle flown round it so far (rad)
+        self.theta0 = torch.zeros(n, device=device)  # where the spiral starts, and its sense (+1 / -1)
+        self.spin = torch.ones(n, device=device)
 
     def refit(self) -> None:
         """Fit the GP on the stored pairs (between episodes)."""
@@ -184,6 +198,27 @@ class TargetPredictorFill(Transform):
         var[:, : self.fallback_steps] = 0.0
         self.plan_var[worlds] = var
 
+    def _spiral_point(self, worlds: torch.Tensor, ahead: float) -> torch.Tensor:
+        """World point ``ahead`` cells further along the spiral of ``worlds`` than the angle flown so far."""
+        b = self.relocalise_spacing / (2 * math.pi)  # radius gained per radian
+        r = 0.5 * self.relocalise_spacing + b * self.turned[worlds]
+        angle = self.turned[worlds] + ahead / r.clamp(min=1.0)
+        r = 0.5 * self.relocalise_spacing + b * angle
+        theta = self.theta0[worlds] + self.spin[worlds] * angle
+        return self.anchor[worlds] + r[:, None] * torch.stack((theta.cos(), theta.sin()), dim=1)
+
+    def _start_spiral(
+        self, worlds: torch.Tensor, centre: torch.Tensor, pos: torch.Tensor, heading: torch.Tensor
+    ) -> None:
+        """Spirals for ``worlds`` round ``centre`` [b, 2], starting on the UAV's side, turning the UAV's way round."""
+        rel = pos - centre
+        self.anchor[worlds] = centre
+        self.theta0[worlds] = torch.atan2(rel[:, 1], rel[:, 0])
+        cross = rel[:, 0] * heading.sin() - rel[:, 1] * heading.cos()  # > 0: the UAV flies anticlockwise round it
+        self.spin[worlds] = torch.where(cross >= 0, 1.0, -1.0)
+        self.turned[worlds] = 0.0
+        self.reloc_left[worlds] = self.relocalise_steps + 1  # counted down before each of its N steps
+
     # ---------------------------------------------------------------- TorchRL hooks
     def _call(self, td: TensorDictBase) -> TensorDictBase:
         n = td.shape[0]
@@ -212,12 +247,32 @@ class TargetPredictorFill(Transform):
             self.k[worlds] = 0
         k = self.k.clamp(max=self.m_max - 1)
         var = self.plan_var[ar, k]
-        expired = (new_mode == PREDICT) & ((self.k >= self.m_max) | (var > self.sigma_thresh))
+        self.reloc_left = torch.where(vis, 0, self.reloc_left)
+        spiral = self.reloc_left > 0
+        expired = (new_mode == PREDICT) & ~spiral & ((self.k >= self.m_max) | (var > self.sigma_thresh))
+        goal = self.plan[ar, k]
+        if self.relocalise_steps and expired.any():  # the prediction hands over to a spiral round its last point
+            start = expired & ~goal.isnan().any(dim=1)
+            if start.any():
+                worlds = start.nonzero().squeeze(1)
+                self._start_spiral(worlds, goal[worlds], pos[worlds], heading[worlds])
+                expired &= ~start
+                spiral = spiral | start
         new_mode = torch.where(expired, SEARCH, new_mode)
+        if spiral.any():
+            worlds = spiral.nonzero().squeeze(1)
+            goal = goal.clone()
+            goal[worlds] = self._spiral_point(worlds, 2.0 * self._v).clamp(0.0, self._size - 1.0)
+            step_angle = self._v / (
+                0.5 * self.relocalise_spacing + self.relocalise_spacing / (2 * math.pi) * self.turned[worlds]
+            )
+            self.turned[worlds] += step_angle
+            self.reloc_left[worlds] -= 1
+            new_mode[worlds] = torch.where(self.reloc_left[worlds] > 0, PREDICT, SEARCH)  # then search, no new spiral
         self.mode = new_mode
         predicting = new_mode == PREDICT
         if predicting.any():
-            rel = self.plan[ar, k] - pos
+            rel = goal - pos
             filled = torch.stack((rel.norm(dim=1), wrap_angle(torch.atan2(rel[:, 1], rel[:, 0]) - heading)), dim=1)
             obs = torch.where(predicting[:, None], filled, obs)
         td.set("target_obs", obs)
@@ -242,6 +297,10 @@ class TargetPredictorFill(Transform):
         self.plan[worlds] = nan
         self.plan_var[worlds] = math.inf
         self.k[worlds] = 0
+        self.reloc_left[worlds] = 0
+        if self.parent is not None:
+            cfg = self.parent.base_env.config
+            self._v, self._size = float(cfg.uav_speed * cfg.dt), float(cfg.size)
         vis = tensordict_reset.get("target_visible")[:, 0]
         self.mode[worlds] = torch.where(vis[worlds], TRACK, SEARCH)
         self.hist[worlds, -1] = estimate_target_position(tensordict_reset)[worlds]
