@@ -17,6 +17,8 @@ progress: true          # tqdm progress bar
 hold_prior: 0           # beyond the paper, kbddpg checkpoint: fly the prior while the target is known and K steps after it was last seen (0 = as trained)
 actor_weights: auto     # with a checkpoint: auto (its weight average where trained with algo.actor_average > 0, else its last actor) | last | average
 after_sighting: policy  # beyond the paper, a ceiling: oracle = from each episode's first sighting on, fly the oracle (true target bearing, k_p) instead; the policy keeps its own search
+relocalise_steps: null  # with a checkpoint trained with the predictor: override its predict.relocalise_steps (beyond the paper: the spiral after a prediction ends; null = as trained)
+relocalise_spacing: null  # likewise predict.relocalise_spacing (cells between the spiral's rings)
 compare_start: false    # with a kbddpg checkpoint: also fly its start (the prior behind its GP), paired (before_after.json)
 device: cpu             # cpu | cuda | cuda:N | auto (CUDA when present): env and actor run there
 hydra:

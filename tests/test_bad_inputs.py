@@ -92,6 +92,8 @@ PREDICT_BAD = {
     "accel_window": 2,
     "velocity_window": 1,
     "fallback_steps": -1,
+    "relocalise_steps": -1,
+    "relocalise_spacing": 0.0,
 }
 ALGO_BAD = {
     "name": "ppo",
@@ -170,6 +172,8 @@ RUN_BAD = {
         "hold_prior": -1,
         "actor_weights": "best",
         "after_sighting": "always",
+        "relocalise_steps": -1,
+        "relocalise_spacing": 0.0,
     },
     "rollout": {"num_envs": 0, "seed": -1, "policy": "fly", "k_p": -1.0, "picture": "no"},
     "explain": {"checkpoint": 3, "episodes": 0, "suite_seed": -1, "fit_worlds": 0, "weight_simple": 1.5},

@@ -343,3 +343,34 @@ def test_an_agent_trained_inside_the_filter_is_named_when_flown_without_it(tmp_p
     assert "note: the agent was trained with env.shield_horizon=2" in capsys.readouterr().out
     evaluate_policy("checkpoint", EnvConfig(max_steps=20, shield_horizon=2), episodes=1, checkpoint=ck)
     assert "note:" not in capsys.readouterr().out
+
+
+def test_relocalise_overrides_reach_the_checkpoints_predictor_and_need_one(tmp_path):
+    """evaluate relocalise_steps / relocalise_spacing: the checkpoint's fill flies them, every other predict key and
+    the GP's fit as trained; null leaves the agent as it is; without a checkpoint, or a predictor, a named error."""
+    from test_config import _compose
+    from test_train import cfg_for
+
+    from uav_torchrl.algos import agent_from_checkpoint
+    from uav_torchrl.evaluate import validate, with_predict_overrides
+    from uav_torchrl.predict import TargetPredictorFill
+    from uav_torchrl.train import train
+
+    over = {"episodes": 1, "env.max_steps": 20, "warmup_frames": 10, "batch_size": 8, "frames_per_batch": 10}
+    over |= {"eval_every": 0, "final_eval_episodes": 0, "progress": False}
+    train(cfg_for(**over), tmp_path)
+    env_config = EnvConfig(max_steps=20)
+    agent = agent_from_checkpoint(str(tmp_path / "checkpoint.pt"), env_config)
+    assert with_predict_overrides(agent, {"relocalise_steps": None, "relocalise_spacing": None}) is agent
+    spiral = with_predict_overrides(agent, {"relocalise_steps": 150, "relocalise_spacing": None})
+    assert spiral.predict == {**agent.predict, "relocalise_steps": 150}
+    assert spiral.predictor_state is agent.predictor_state and spiral.actor is agent.actor
+    fill = spiral.wrap(UAVSearchTrackEnv(env_config, num_envs=1)).transform
+    assert isinstance(fill, TargetPredictorFill)
+    assert (fill.relocalise_steps, fill.relocalise_spacing) == (150, agent.predict.get("relocalise_spacing", 20.0))
+    import dataclasses
+
+    with pytest.raises(ValueError, match=r"^relocalise_steps=150: the checkpoint was trained without the predictor"):
+        with_predict_overrides(dataclasses.replace(agent, predict=None), {"relocalise_steps": 150})
+    with pytest.raises(ValueError, match=r"^relocalise_spacing=15.0: needs checkpoint"):
+        validate(_compose("evaluate", relocalise_spacing=15.0))

@@ -35,6 +35,7 @@ from uav_torchrl.validation import (
     integer,
     integer_at_least,
     number,
+    or_null,
     path_or_null,
     resolve_device,
     text,
@@ -254,7 +255,11 @@ EVALUATE_KEYS = {
     "compare_start": boolean,
     "actor_weights": choice(*ACTOR_WEIGHTS),
     "after_sighting": choice(*AFTER_SIGHTING),
+    "relocalise_steps": or_null(integer(0)),
+    "relocalise_spacing": or_null(number(0, lo_open=True)),
 }
+#: evaluate keys that override a checkpoint's own ``predict`` keys (the fill's, not the GP's): null = as trained
+PREDICT_OVERRIDES = ("relocalise_steps", "relocalise_spacing")
 
 
 def validate(cfg: DictConfig) -> None:
@@ -266,6 +271,21 @@ def validate(cfg: DictConfig) -> None:
         raise ValueError(f"hold_prior={cfg.hold_prior}: needs checkpoint=PATH (a kbddpg training checkpoint)")
     if cfg.get("actor_weights", "auto") != "auto" and not cfg.get("checkpoint"):
         raise ValueError(f"actor_weights={cfg.actor_weights}: needs checkpoint=PATH (a training checkpoint)")
+    for key in PREDICT_OVERRIDES:
+        if cfg.get(key) is not None and not cfg.get("checkpoint"):
+            raise ValueError(f"{key}={cfg.get(key)}: needs checkpoint=PATH (a checkpoint trained with the predictor)")
+
+
+def with_predict_overrides(agent: TrainedAgent, overrides: Mapping[str, Any]) -> TrainedAgent:
+    """``agent`` with the non-null ``overrides`` of its ``predict`` keys (evaluate's ``relocalise_*``); the GP's fit
+    and the actor are unchanged. A checkpoint trained without the predictor has none to override: a ValueError."""
+    over = {k: v for k, v in overrides.items() if v is not None}
+    if not over:
+        return agent
+    if agent.predict is None:
+        key = next(iter(over))
+        raise ValueError(f"{key}={over[key]}: the checkpoint was trained without the predictor (use_predictor=false)")
+    return dataclasses.replace(agent, predict={**agent.predict, **over})
 
 
 @hydra.main(version_base=None, config_path=CONF_DIR, config_name="evaluate")
@@ -279,6 +299,8 @@ def main(cfg: DictConfig) -> dict[str, Any]:
     weights = str(cfg.get("actor_weights", "auto"))
     after = str(cfg.get("after_sighting", "policy"))
     agent = agent_from_checkpoint(str(cfg.checkpoint), env_config, hold, weights) if cfg.get("checkpoint") else None
+    if agent is not None:
+        agent = with_predict_overrides(agent, {k: cfg.get(k) for k in PREDICT_OVERRIDES})
     for note in agent.dynamics_notes(env_config) if agent is not None else []:
         print(note)
     device = resolve_device("device", cfg.get("device", "cpu"))

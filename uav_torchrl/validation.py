@@ -119,6 +119,16 @@ def device(key: str, value: Any) -> None:
     resolve_device(key, value)
 
 
+def or_null(check: Check) -> Check:
+    """``check``, or null (the key left unset)."""
+
+    def either(key: str, v: Any) -> None:
+        if v is not None:
+            check(key, v)
+
+    return either
+
+
 def path_or_null(key: str, value: Any) -> None:
     if value is not None and (not isinstance(value, str) or not value):
         _fail(key, value, "must be a path or null")
