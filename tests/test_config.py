@@ -334,3 +334,20 @@ def test_coverage_pursuit_preset_is_coverage_reward_with_the_filter_and_the_purs
     )
     assert (preset.env.k5, preset.env.coverage_patch, preset.env.shield_horizon) == (5.0, True, 2)
     assert preset.algo.prior == prior != _compose("train").algo.prior
+
+
+def test_coverage_relocalise_preset_is_coverage_pursuit_with_the_spiral():
+    """+preset=coverage_relocalise (session 33) is `+preset=coverage_pursuit predict.relocalise_steps=150
+    predict.relocalise_spacing=15.0` of docs/learning.md, and nothing else."""
+    from uav_torchrl.train import validate
+
+    preset = _compose("train", ["+preset=coverage_relocalise"])
+    validate(preset)
+    assert OmegaConf.to_container(preset) == OmegaConf.to_container(
+        _compose(
+            "train",
+            ["+preset=coverage_pursuit", "predict.relocalise_steps=150", "predict.relocalise_spacing=15.0"],
+        )
+    )
+    assert (preset.predict.relocalise_steps, preset.env.shield_horizon) == (150, 2)
+    assert _compose("train").predict.relocalise_steps == 0
