@@ -343,6 +343,13 @@ def test_quadratic_acceleration_filter():
     assert float((c * c).sum()) == pytest.approx(1 / 21, rel=1e-4)
 
 
+def _scripted_fill(**kw) -> TargetPredictorFill:
+    """The scripted tests' fill: a constant-velocity 'GP', m_max = 5, no learning; ``kw`` adds keys."""
+    return TargetPredictorFill(
+        ConstantGP(w=4, m=3), AccelerationDataset(w=4, m=3), accel_window=3, m_max=5, learn=False, **kw
+    )
+
+
 def _spiral_goals(anchor, uav, heading, spacing, v, steps):
     """The spiral of predict.relocalise_steps by its definition, step by step in plain math: rings ``spacing`` apart
     from half a spacing out, started at the UAV's angle round ``anchor``, turning its way, the goal 2 v ahead."""
@@ -362,15 +369,7 @@ def _spiral_goals(anchor, uav, heading, spacing, v, steps):
 def test_relocalise_flies_a_spiral_round_the_last_prediction_for_n_steps_then_searches():
     """predict.relocalise_steps: the target (x = 45 + 0.5 t) is tracked 8 steps, predicted 5 (m_max) at +0.5 x
     per step to x = 51, then the bearing of the spiral round (51, 50) for N = 4 steps, then search."""
-    fill = TargetPredictorFill(
-        ConstantGP(w=4, m=3),
-        AccelerationDataset(w=4, m=3),
-        accel_window=3,
-        m_max=5,
-        learn=False,
-        relocalise_steps=4,
-        relocalise_spacing=15.0,
-    )
+    fill = _scripted_fill(relocalise_steps=4, relocalise_spacing=15.0)
     out = run_script(fill, [1] * 8 + [0] * 12)
     assert [o[0] for o in out[8:]] == [PREDICT] * 9 + [SEARCH] * 3
     assert all(o[1] for o in out[8:17]) and not any(o[1] for o in out[17:])
@@ -380,22 +379,12 @@ def test_relocalise_flies_a_spiral_round_the_last_prediction_for_n_steps_then_se
         assert 50.0 + rho * math.sin(phi) == pytest.approx(gy, abs=1e-3)
     radii = [math.hypot(gx - 51.0, gy - 50.0) for gx, gy in expected]
     assert radii[0] > 7.5 and radii == sorted(radii)  # outward from half a spacing
-    plain = run_script(  # relocalise_steps = 0 (the paper): search as soon as the prediction ends
-        TargetPredictorFill(ConstantGP(w=4, m=3), AccelerationDataset(w=4, m=3), accel_window=3, m_max=5, learn=False),
-        [1] * 8 + [0] * 12,
-    )
+    plain = run_script(_scripted_fill(), [1] * 8 + [0] * 12)  # relocalise_steps = 0 (the paper): search at once
     assert [o[0] for o in plain[8:]] == [PREDICT] * 5 + [SEARCH] * 7
 
 
 def test_relocalise_stops_at_a_sighting_and_a_new_loss_is_predicted_not_spiralled():
-    fill = TargetPredictorFill(
-        ConstantGP(w=4, m=3),
-        AccelerationDataset(w=4, m=3),
-        accel_window=3,
-        m_max=5,
-        learn=False,
-        relocalise_steps=50,
-    )
+    fill = _scripted_fill(relocalise_steps=50)
     vis = [1] * 8 + [0] * 8 + [1] * 8 + [0] * 3
     modes = [o[0] for o in run_script(fill, vis)]
     assert modes[13:16] == [PREDICT] * 3  # the spiral
