@@ -75,8 +75,8 @@ class TargetPredictorFill(Transform):
     through the observed positions among the last ``velocity_window`` (zero velocity from one). With
     ``relocalise_steps`` = N > 0 (beyond the paper) a prediction that ends without a sighting hands over to an
     outward spiral around its last point (rings ``relocalise_spacing`` cells apart, from half a spacing out,
-    flown at the UAV's speed in the sense it already turns): for up to N steps ``target_obs`` holds the bearing of
-    a point a few cells ahead on it, as a prediction (mode 2), so the prior's pursuit flies the spiral. Emits
+    flown at the UAV's speed in the sense it already turns): for N steps (or until a sighting) ``target_obs`` holds
+    the bearing of a point 2 v dt ahead on it, as a prediction (mode 2), so the prior's pursuit flies the spiral. Emits
     ``mode`` (0 search, 1 track, 2 predict), ``target_predicted`` and ``target_known`` (visible or predicted).
 
     Observed accelerations are logged per episode and given to ``dataset`` when the world resets;
@@ -198,12 +198,14 @@ class TargetPredictorFill(Transform):
         var[:, : self.fallback_steps] = 0.0
         self.plan_var[worlds] = var
 
+    def _spiral_radius(self, angle: torch.Tensor) -> torch.Tensor:
+        """The spiral's radius after ``angle`` radians round its centre: half a spacing, plus a spacing per turn."""
+        return 0.5 * self.relocalise_spacing + self.relocalise_spacing / (2 * math.pi) * angle
+
     def _spiral_point(self, worlds: torch.Tensor, ahead: float) -> torch.Tensor:
         """World point ``ahead`` cells further along the spiral of ``worlds`` than the angle flown so far."""
-        b = self.relocalise_spacing / (2 * math.pi)  # radius gained per radian
-        r = 0.5 * self.relocalise_spacing + b * self.turned[worlds]
-        angle = self.turned[worlds] + ahead / r.clamp(min=1.0)
-        r = 0.5 * self.relocalise_spacing + b * angle
+        angle = self.turned[worlds] + ahead / self._spiral_radius(self.turned[worlds]).clamp(min=1.0)
+        r = self._spiral_radius(angle)
         theta = self.theta0[worlds] + self.spin[worlds] * angle
         return self.anchor[worlds] + r[:, None] * torch.stack((theta.cos(), theta.sin()), dim=1)
 
@@ -263,10 +265,7 @@ class TargetPredictorFill(Transform):
             worlds = spiral.nonzero().squeeze(1)
             goal = goal.clone()
             goal[worlds] = self._spiral_point(worlds, 2.0 * self._v).clamp(0.0, self._size - 1.0)
-            step_angle = self._v / (
-                0.5 * self.relocalise_spacing + self.relocalise_spacing / (2 * math.pi) * self.turned[worlds]
-            )
-            self.turned[worlds] += step_angle
+            self.turned[worlds] += self._v / self._spiral_radius(self.turned[worlds])  # one step of arc at speed v
             self.reloc_left[worlds] -= 1
             new_mode[worlds] = torch.where(self.reloc_left[worlds] > 0, PREDICT, SEARCH)  # then search, no new spiral
         self.mode = new_mode
