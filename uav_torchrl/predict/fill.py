@@ -9,7 +9,7 @@ from tensordict import TensorDictBase
 from torchrl.data import Categorical, Composite
 from torchrl.envs.transforms import Transform
 
-from uav_torchrl.envs import wrap_angle
+from uav_torchrl.envs import EnvConfig, wrap_angle
 from uav_torchrl.validation import integer_at_least, positive_number
 
 from .data import AccelerationDataset, positive_int
@@ -124,7 +124,7 @@ class TargetPredictorFill(Transform):
         self.relocalise_spacing = positive_number("predict.relocalise_spacing", relocalise_spacing)
         self._since_fit = 0
         self._n = 0
-        self._v, self._size = 3.0, 125.0  # the env's UAV step and map side, read at reset
+        self._geometry(EnvConfig())  # the parent env's, read at reset; EnvConfig's defaults without one
 
     # ---------------------------------------------------------------- state
     def _alloc(self, n: int, t_max: int, device: torch.device) -> None:
@@ -197,6 +197,10 @@ class TargetPredictorFill(Transform):
         var = torch.full((len(worlds), self.m_max), math.inf, device=pos.device)
         var[:, : self.fallback_steps] = 0.0
         self.plan_var[worlds] = var
+
+    def _geometry(self, cfg: EnvConfig) -> None:
+        """The spiral's step (UAV speed x dt, cells) and the map side it is clamped to, from the env's config."""
+        self._v, self._size = float(cfg.uav_speed * cfg.dt), float(cfg.size)
 
     def _spiral_radius(self, angle: torch.Tensor) -> torch.Tensor:
         """The spiral's radius after ``angle`` radians round its centre: half a spacing, plus a spacing per turn."""
@@ -298,8 +302,7 @@ class TargetPredictorFill(Transform):
         self.k[worlds] = 0
         self.reloc_left[worlds] = 0
         if self.parent is not None:
-            cfg = self.parent.base_env.config
-            self._v, self._size = float(cfg.uav_speed * cfg.dt), float(cfg.size)
+            self._geometry(self.parent.base_env.config)
         vis = tensordict_reset.get("target_visible")[:, 0]
         self.mode[worlds] = torch.where(vis[worlds], TRACK, SEARCH)
         self.hist[worlds, -1] = estimate_target_position(tensordict_reset)[worlds]
