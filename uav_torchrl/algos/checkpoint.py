@@ -28,6 +28,7 @@ OBSERVED_ENV_KEYS = (
     "sweep_until",
     "sweep_from_step",
     "sweep_skip_covered",
+    "sweep_regions",
     "density_patch",
     "density_patch_span",
     "coverage_patch",

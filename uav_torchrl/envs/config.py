@@ -71,6 +71,7 @@ class EnvConfig:
     sweep_until: str = "always"  # "first_sighting": the sweep cue is 0 once the target has been seen this episode
     sweep_from_step: int = 0  # T > 0 (session 22): the sweep cue is 0 before step T; at step T the sweep restarts
     sweep_skip_covered: float = 0.0  # q > 0 (session 22): the cursor skips waypoints whose lanes are >= q covered
+    sweep_regions: int = 2  # session 34: the sweep cue's sub-regions per side (the coverage planner's 2)
     # --- beyond the paper (issue 12): what an asymmetric critic sees and the actor does not -------------
     privileged_blocks: int = 0  # > 0: emit privileged_obs (B x B block means of Phi, true target offset, pose, time)
     privileged_coverage: bool = False  # session 25: privileged_obs also carries the B x B blocks' never-seen shares
@@ -227,6 +228,8 @@ class EnvConfig:
             bad("sweep_skip_covered", "must lie in [0, 1] (0: off, the planner's cursor)")
         if self.sweep_skip_covered > 0 and not self.sweep_cue:
             bad("sweep_skip_covered", "needs env.sweep_cue=true (it changes the sweep cue's cursor)")
+        if number("sweep_regions", integer=True) < 1:
+            bad("sweep_regions", "must be at least 1")
         if self.k6 > 0 and not self.sweep_cue:
             bad("k6", "needs env.sweep_cue=true (r6 pays for progress toward the sweep cue's waypoint)")
         if not 0 <= number("privileged_blocks", integer=True) <= min(16, self.size):

@@ -146,7 +146,7 @@ class UAVSearchTrackEnv(EnvBase):
             "sweep_deadline": torch.zeros(n, dtype=torch.long, device=dev),
         }
         self._last: dict[str, torch.Tensor] | None = None
-        self._sweep = CoverageSweep(cfg, device=dev) if cfg.sweep_cue else None
+        self._sweep = CoverageSweep(cfg, cfg.sweep_regions, device=dev) if cfg.sweep_cue else None
         self._lane_cells = None  # env.sweep_skip_covered: the cells sampled along each waypoint's two lanes
         if self._sweep is not None and cfg.sweep_skip_covered > 0:
             self._lane_cells = self._sweep.lane_points().round().long().clamp(0, m - 1)
