@@ -10,6 +10,7 @@ batch_size: 128         # worlds stepped together; the suite does not depend on 
 suite_seed: 1000        # seeds the suite: every policy sees the same maps, starts and target paths
 relocalise_window: 20   # a loss counts as re-localised if the target is seen again within this many steps
 k_p: 10.0               # prior policy's avoidance coefficient (Table 1)
+planner_k_p: 10.0       # the coverage planner's avoidance weight (policy=cpp only; 0 with env.shield_horizon > 0: the safety filter alone avoids)
 pictures: 3             # episode pictures of the first worlds
 video: 0                # episode videos of the first this many worlds (needs the video extra)
 video_format: mp4       # mp4 (imageio-ffmpeg) | gif (Pillow)

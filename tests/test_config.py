@@ -351,3 +351,25 @@ def test_coverage_relocalise_preset_is_coverage_pursuit_with_the_spiral():
     )
     assert (preset.predict.relocalise_steps, preset.env.shield_horizon) == (150, 2)
     assert _compose("train").predict.relocalise_steps == 0
+
+
+def test_sweep_relocalise_preset_is_the_trained_arm_of_session_34():
+    """+preset=sweep_relocalise (session 34) is the arm trained in docs/learning.md as `+preset=coverage_relocalise
+    env.sweep_cue=true env.sweep_regions=1 "algo.prior='phi_g - 10*phi_o*target_visible*(1 - sqrt(rho_o)) +
+    2*phi_s'" state.search_flag=true algo.correction_gate=target_obstacle_search`, and nothing else."""
+    from uav_torchrl.train import validate
+
+    preset = _compose("train", ["+preset=sweep_relocalise"])
+    validate(preset)
+    prior = "phi_g - 10*phi_o*target_visible*(1 - sqrt(rho_o)) + 2*phi_s"
+    arm = [
+        "+preset=coverage_relocalise",
+        "env.sweep_cue=true",
+        "env.sweep_regions=1",
+        f"algo.prior='{prior}'",
+        "state.search_flag=true",
+        "algo.correction_gate=target_obstacle_search",
+    ]
+    assert OmegaConf.to_container(preset) == OmegaConf.to_container(_compose("train", arm))
+    assert (preset.env.sweep_regions, preset.algo.correction_gate) == (1, "target_obstacle_search")
+    assert _compose("train").env.sweep_regions == 2

@@ -374,3 +374,26 @@ def test_relocalise_overrides_reach_the_checkpoints_predictor_and_need_one(tmp_p
         with_predict_overrides(dataclasses.replace(agent, predict=None), {"relocalise_steps": 150})
     with pytest.raises(ValueError, match=r"^relocalise_spacing=15.0: needs checkpoint"):
         validate(_compose("evaluate", relocalise_spacing=15.0))
+
+
+def test_planner_k_p_sets_only_the_coverage_planners_avoidance():
+    """evaluate planner_k_p (session 34): policy=cpp flies CoveragePathPlanner(k_p=planner_k_p); k_p stays the prior's
+    and the oracle's; any other policy (or a checkpoint) is a named error rather than a silent no-op."""
+    from test_config import _compose
+
+    from uav_torchrl.baselines import CoveragePathPlanner
+    from uav_torchrl.evaluate import suite_world_seed, validate
+
+    cfg = EnvConfig(max_steps=120, shield_horizon=3)
+    _, paper = evaluate_policy("cpp", cfg, episodes=6, suite_seed=11)
+    _, prior_gain = evaluate_policy("cpp", cfg, episodes=6, suite_seed=11, k_p=0.0)
+    _, filter_only = evaluate_policy("cpp", cfg, episodes=6, suite_seed=11, planner_k_p=0.0)
+    assert torch.equal(paper["coverage"], prior_gain["coverage"])  # k_p is not the planner's
+    assert not torch.equal(paper["coverage"], filter_only["coverage"])
+    # by hand: the same worlds flown by CoveragePathPlanner(k_p=0)
+    env = UAVSearchTrackEnv(cfg, num_envs=6, seed=11, world_seeds=[suite_world_seed(11, j) for j in range(6)])
+    by_hand = run_batch(env, CoveragePathPlanner(cfg, k_p=0.0), 20)
+    torch.testing.assert_close(by_hand["coverage"], filter_only["coverage"])
+    with pytest.raises(ValueError, match=r"^planner_k_p=0.0: only policy=cpp"):
+        validate(_compose("evaluate", planner_k_p=0.0))  # policy=prior
+    validate(_compose("evaluate", planner_k_p=0.0, policy="cpp"))

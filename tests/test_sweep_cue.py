@@ -3,6 +3,7 @@ current waypoint, so the prior ``phi_g - 10*phi_o + 2*phi_s`` searches as the pl
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
@@ -11,6 +12,7 @@ from conftest import empty_env, flag_inputs
 
 from uav_torchrl.baselines import CoveragePathPlanner, coverage_waypoints
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
+from uav_torchrl.policies import make_policy
 from uav_torchrl.transforms import PolicyObservation, make_state_transforms
 
 
@@ -175,3 +177,52 @@ def test_with_sensing_noise_the_sweep_prior_and_the_planner_differ_only_at_the_r
         if td["done"].any():
             break
     assert free > 3000 and boundary >= 5, (free, boundary)  # the boundary steps happen and are where the two differ
+
+
+def test_sweep_regions_sets_the_waypoints_of_the_cue_and_of_the_planner():
+    env = UAVSearchTrackEnv(num_envs=6, seed=3, sweep_cue=True, sweep_regions=1)
+    one = coverage_waypoints(env.config.size, env.config.fov_radius, regions_per_side=1)
+    assert len(one) == 12 and len(coverage_waypoints(env.config.size, env.config.fov_radius)) == 24  # 6 lanes, 4 x 3
+    assert torch.equal(env._sweep.waypoints, one)
+    planner = make_policy("cpp", env.config)
+    assert torch.equal(planner.waypoints, one)
+    td = env.reset()
+    for t in range(200):
+        cue = td["search_obs"][:, 0].clone()
+        td = planner(td)
+        torch.testing.assert_close(cue, planner_goal(planner, td), msg=f"step {t}")
+        td = env.step(td)["next"]
+    with pytest.raises(ValueError, match=r"^env.sweep_regions=0: must be at least 1"):
+        EnvConfig(sweep_regions=0).validate()
+
+
+def test_every_sweep_key_is_evaluated_as_trained():
+    from uav_torchrl.algos.checkpoint import OBSERVED_ENV_KEYS
+
+    sweep_keys = {f.name for f in dataclasses.fields(EnvConfig) if f.name.startswith("sweep_")}
+    assert {"sweep_cue", "sweep_regions"} <= sweep_keys <= set(OBSERVED_ENV_KEYS)
+
+
+def test_the_planner_without_its_avoidance_searches_as_the_sweep_prior_without_an_obstacle_term():
+    # session 34: policy=cpp planner_k_p=0 (the safety filter alone avoids) and the prior phi_g + 2 phi_s fly the same
+    # heading rate whenever no target is known, beside obstacles too (the cue speaks there, the prior has no phi_o)
+    env = UAVSearchTrackEnv(num_envs=24, seed=7, sweep_cue=True, sweep_regions=1, shield_horizon=3)
+    state_of = make_state_transforms(env.config, {"normalise": False})
+    planner = make_policy("cpp", env.config, planner_k_p=0.0)
+    td = env.reset()
+    near = compared = 0
+    for _ in range(300):
+        state = state_of(td.clone())["policy_observation"]
+        col = dict(zip(state_of[-1].feature_names, state.unbind(-1), strict=True))
+        prior = (col["phi_g"] + 2 * col["phi_s"]).clamp(-1, 1)
+        td = planner(td)
+        searching = col["target_visible"] == 0
+        torch.testing.assert_close(prior[searching], td["action"][searching, 0])
+        near += int((searching & td["obstacle_visible"][:, 0]).sum())
+        compared += int(searching.sum())
+        td = env.step(td)["next"]
+        if td["done"].any():
+            break
+    assert near > 100 and compared > 3000, (near, compared)
+    avoiding = make_policy("cpp", env.config)  # k_p = 10, the paper's planner: it turns away beside an obstacle
+    assert avoiding.k_p == 10.0 and planner.k_p == 0.0

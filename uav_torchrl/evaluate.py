@@ -67,6 +67,7 @@ def evaluate_policy(
     videos: int = 0,
     video_format: str = "mp4",
     after_sighting: str = "policy",
+    planner_k_p: float = 10.0,
 ) -> tuple[dict[str, dict[str, float]], dict[str, torch.Tensor]]:
     """Run ``episodes`` episodes of ``policy_name``; returns (summary with 95% CIs, per-episode metrics).
 
@@ -76,9 +77,11 @@ def evaluate_policy(
     A trained ``agent`` (or the one in ``checkpoint``) runs behind the
     state extraction and GP fill it was trained with. ``after_sighting="oracle"``: from each episode's first
     sighting on, the oracle (true target bearing, ``k_p``) flies instead (:class:`OracleAfterSighting`, a ceiling).
+    ``planner_k_p`` is the coverage planner's avoidance weight (``policy_name="cpp"``).
     """
     episodes, batch_size = integer_at_least("episodes", episodes), integer_at_least("batch_size", batch_size)
     EVALUATE_KEYS["k_p"]("k_p", k_p)
+    EVALUATE_KEYS["planner_k_p"]("planner_k_p", planner_k_p)
     EVALUATE_KEYS["after_sighting"]("after_sighting", after_sighting)
     # a bad checkpoint or an unknown name fails before any work; a trained actor is stateless and
     # loaded once, the named baselines are built per batch (the random walk is seeded per batch)
@@ -108,7 +111,9 @@ def evaluate_policy(
         if trained is not None:
             policy = trained
         else:
-            policy = make_policy(policy_name, env_config, k_p=k_p, seed=suite_seed + b, world_seeds=seeds)
+            policy = make_policy(
+                policy_name, env_config, k_p=k_p, seed=suite_seed + b, world_seeds=seeds, planner_k_p=planner_k_p
+            )
         if after_sighting == "oracle":
             policy = OracleAfterSighting(policy, make_policy("oracle", env_config, k_p=k_p))
         m = run_batch(
@@ -247,6 +252,7 @@ EVALUATE_KEYS = {
     "relocalise_window": integer(1),
     "hold_prior": integer(0),
     "k_p": number(0),
+    "planner_k_p": number(0),
     "pictures": integer(0),
     "progress": boolean,
     "video": integer(0),
@@ -271,6 +277,8 @@ def validate(cfg: DictConfig) -> None:
         raise ValueError(f"hold_prior={cfg.hold_prior}: needs checkpoint=PATH (a kbddpg training checkpoint)")
     if cfg.get("actor_weights", "auto") != "auto" and not cfg.get("checkpoint"):
         raise ValueError(f"actor_weights={cfg.actor_weights}: needs checkpoint=PATH (a training checkpoint)")
+    if cfg.get("planner_k_p", 10.0) != 10.0 and (cfg.get("checkpoint") or cfg.get("policy") != "cpp"):
+        raise ValueError(f"planner_k_p={cfg.planner_k_p}: only policy=cpp (the coverage planner) reads it")
     for key in PREDICT_OVERRIDES:
         if cfg.get(key) is not None and not cfg.get("checkpoint"):
             raise ValueError(f"{key}={cfg.get(key)}: needs checkpoint=PATH (a checkpoint trained with the predictor)")
@@ -320,6 +328,7 @@ def main(cfg: DictConfig) -> dict[str, Any]:
         videos=int(cfg.get("video", 0)),
         video_format=str(cfg.get("video_format", "mp4")),
         after_sighting=after,
+        planner_k_p=float(cfg.get("planner_k_p", 10.0)),
     )
     write_results(out, name, OmegaConf.to_container(cfg, resolve=True), summary, data)
     print(format_table(name, summary))
