@@ -71,7 +71,7 @@ class EnvConfig:
     sweep_until: str = "always"  # "first_sighting": the sweep cue is 0 once the target has been seen this episode
     sweep_from_step: int = 0  # T > 0 (session 22): the sweep cue is 0 before step T; at step T the sweep restarts
     sweep_skip_covered: float = 0.0  # q > 0 (session 22): the cursor skips waypoints whose lanes are >= q covered
-    sweep_regions: int = 2  # session 34: the sweep cue's sub-regions per side (the coverage planner's 2)
+    sweep_regions: int = 2  # session 34: sub-regions per side of the sweep, the cue's and the coverage planner's
     # --- beyond the paper (issue 12): what an asymmetric critic sees and the actor does not -------------
     privileged_blocks: int = 0  # > 0: emit privileged_obs (B x B block means of Phi, true target offset, pose, time)
     privileged_coverage: bool = False  # session 25: privileged_obs also carries the B x B blocks' never-seen shares
