@@ -68,3 +68,28 @@ def test_gate_without_the_flag_and_a_bad_flag_name_their_keys():
         PolicyObservation(1, in_keys=("h", "o", "g", "ov", "tv", "u"), search_flag=True)
     with pytest.raises(ValueError, match=r"^state.search_flag='yes'"):
         make_state_transforms(EnvConfig(), {"search_flag": "yes"})
+
+
+def test_search_gate_holds_only_the_search():
+    gate = {**GATE, "correction_gate": "search"}
+    td, obs, out, pi0 = perturbed_gate_rollout({"search_flag": True}, gate, 200)
+    searching, obstacle, known = obs[:, -1] > 0.5, obs[:, 28] > 0.5, obs[:, 29] > 0.5
+    assert searching.any()
+    torch.testing.assert_close(out[searching], pi0[searching], atol=1e-5, rtol=0)
+    for after in (known & ~obstacle, known & obstacle, ~known & obstacle & ~searching):  # after the first sighting
+        assert after.any() and not torch.allclose(out[after], pi0[after], atol=1e-2)
+
+
+def test_hold_prior_adds_the_target_flag_to_the_trained_gate():
+    from uav_torchrl.algos.factory import GATES, gate_with_target
+
+    expected = {
+        "none": "target",
+        "target": "target",
+        "target_or_obstacle": "target_or_obstacle",
+        "target_obstacle_search": "target_obstacle_search",
+        "search": "target_obstacle_search",
+    }
+    assert {g: gate_with_target(g) for g in GATES} == expected
+    for gate, held in expected.items():
+        assert {"target_visible", *GATES[gate]} <= set(GATES[held])

@@ -22,7 +22,7 @@ critic_activation: relu      # relu critic (issue 12 study; paper-literal: tanh,
 critic_layer_norm: false     # LayerNorm after each critic hidden layer
 critic_privileged: false     # beyond the paper: the critic also reads privileged_obs (needs env.privileged_blocks > 0); the actor never does
 action_bound: clamp          # clamp: zero actor gradient outside [-omega_max, omega_max] | inward: passes it where it points back in
-correction_gate: target_or_obstacle  # issue 12 study (session 13, beyond the paper): the actor outputs the prior exactly while the target or an obstacle is in view (none | target | target_or_obstacle | target_obstacle_search: also until the first sighting, needs state.search_flag=true); KbDDPG only
+correction_gate: target_or_obstacle  # issue 12 study (session 13, beyond the paper): the actor outputs the prior exactly while the target or an obstacle is in view (none | target | target_or_obstacle | target_obstacle_search: also until the first sighting, needs state.search_flag=true | search: the search only); KbDDPG only
 avoid_first_range: 0          # beyond the paper (needs correction_gate): where the gate holds the prior and an obstacle is closer than this (cells), the prior reads phi_g = 0
 loss: ddpg                   # ddpg (the paper: TorchRL DDPGLoss) | td3 (TorchRL TD3Loss: two critics, smoothed target; beyond the paper)
 policy_delay: 1              # actor step every this many critic steps (TD3 uses 2)

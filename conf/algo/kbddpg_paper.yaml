@@ -22,7 +22,7 @@ critic_activation: tanh      # critic hidden activation: tanh (torchrl MLP's def
 critic_layer_norm: false     # LayerNorm after each critic hidden layer
 critic_privileged: false     # beyond the paper: the critic also reads privileged_obs (needs env.privileged_blocks > 0); the actor never does
 action_bound: clamp          # clamp: zero actor gradient outside [-omega_max, omega_max] | inward: passes it where it points back in
-correction_gate: none         # beyond the paper: target (or target_or_obstacle, target_obstacle_search) = the actor outputs the prior exactly while that flag is on; KbDDPG only
+correction_gate: none         # beyond the paper: target (or target_or_obstacle, target_obstacle_search, search) = the actor outputs the prior exactly while that flag is on; KbDDPG only
 avoid_first_range: 0          # beyond the paper (needs correction_gate): where the gate holds the prior and an obstacle is closer than this (cells), the prior reads phi_g = 0
 loss: ddpg                   # ddpg (the paper: TorchRL DDPGLoss) | td3 (TorchRL TD3Loss: two critics, smoothed target; beyond the paper)
 policy_delay: 1              # actor step every this many critic steps (TD3 uses 2)

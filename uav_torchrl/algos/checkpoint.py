@@ -178,7 +178,8 @@ def agent_from_checkpoint(
     ``hold_prior`` = K > 0 (beyond the paper; KbDDPG only) flies the prior instead of the trained actor while the
     target is known and for K steps after it was last seen: ``algo.correction_gate=target state.flag_hold=K``
     applied to the trained weights at evaluation time (docs/learning.md, fourth round); an agent trained with
-    ``correction_gate=target_or_obstacle`` (or ``target_obstacle_search``) keeps its gate. K >= max_steps holds the
+    ``correction_gate=target_or_obstacle`` (or ``target_obstacle_search``) keeps its gate, one trained with
+    ``search`` holds ``target_obstacle_search``. K >= max_steps holds the
     prior from the first sighting to the episode's end. ``actor_weights``: one of :data:`ACTOR_WEIGHTS`."""
     state = load_checkpoint(path, None, key="checkpoint")
     return agent_from_state(state, path, env_config, hold_prior, actor_weights)
@@ -211,12 +212,9 @@ def agent_from_state(
         name = cfg["algo"].get("name")
         if name != "kbddpg":
             raise ValueError(f"hold_prior={hold_prior}: needs a kbddpg checkpoint (a prior to hold), got {name!r}")
-        # the target gate, kept with the obstacle one where the agent was trained with both
-        from uav_torchrl.algos.factory import GATES
+        from uav_torchrl.algos.factory import gate_with_target
 
-        trained_gate = str(cfg["algo"].get("correction_gate", "none"))
-        keep = "target_visible" in GATES.get(trained_gate, ())  # a trained gate that holds the target gate too
-        cfg["algo"] = {**cfg["algo"], "correction_gate": trained_gate if keep else "target"}
+        cfg["algo"] = {**cfg["algo"], "correction_gate": gate_with_target(cfg["algo"].get("correction_gate", "none"))}
         cfg["state"] = {**cfg["state"], "flag_hold": int(hold_prior)}
     trained_env = EnvConfig.from_any(cfg["env"])  # fills keys added after the checkpoint was written
     observed = {k: getattr(trained_env, k) for k in OBSERVED_ENV_KEYS}

@@ -56,13 +56,22 @@ def make_env(
 BOUNDS = ("clamp", "inward")  # how KAN actors keep the action in range (algo.action_bound)
 #: where KbDDPG's learned correction pi - pi0 is switched off (algo.correction_gate; beyond the paper):
 #: the policy-state flag columns that, when on, make the actor output the prior pi0(s) exactly
-#: (target_obstacle_search also until the episode's first sighting: the search is the prior's, needs state.search_flag)
+#: (target_obstacle_search also until the episode's first sighting: the search is the prior's, needs state.search_flag;
+#: search holds the search only: after the first sighting the correction acts everywhere, the safety filter avoiding)
 GATES = {
     "none": (),
     "target": ("target_visible",),
     "target_or_obstacle": ("target_visible", "obstacle_visible"),
     "target_obstacle_search": ("target_visible", "obstacle_visible", "searching"),
+    "search": ("searching",),
 }
+
+
+def gate_with_target(gate: str) -> str:
+    """The smallest correction gate that holds what ``gate`` holds and the target flag too (``evaluate
+    hold_prior``): none -> target, search -> target_obstacle_search; a gate that holds the target is kept."""
+    held = {"target_visible", *GATES.get(str(gate), ())}
+    return min((name for name, cols in GATES.items() if held <= set(cols)), key=lambda name: len(GATES[name]))
 
 
 class AvoidFirst(NamedTuple):
