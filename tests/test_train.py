@@ -138,6 +138,7 @@ def test_resumed_timing_continues_the_checkpoints(tmp_path):
     """timing.json of a resumed run adds the checkpoint's wall and section seconds (the whole run), and says
     from which episode it counts when the checkpoint predates timing (``timed_from_episode``)."""
     import json
+    import time
 
     from uav_torchrl.algos import load_checkpoint, save_checkpoint
     from uav_torchrl.train import train
@@ -155,9 +156,13 @@ def test_resumed_timing_continues_the_checkpoints(tmp_path):
         assert b[timing_key] > state["clock"][clock_key]
     del state["clock"]  # a checkpoint from before timing was checkpointed
     save_checkpoint(tmp_path / "old.pt", state)
+    started = time.perf_counter()
     train(cfg_for(**{**over, "episodes": 3, "resume": str(tmp_path / "old.pt")}), tmp_path / "c")
+    elapsed = time.perf_counter() - started
     c = json.loads((tmp_path / "c" / "timing.json").read_text())
-    assert c["timed_from_episode"] == 3 and c["wall_s"] < b["wall_s"]
+    # only this process's seconds: no longer than the call itself, whatever the machine's load (a comparison with
+    # b's wall seconds failed on a loaded machine)
+    assert c["timed_from_episode"] == 3 and c["wall_s"] <= elapsed
 
 
 @pytest.mark.slow
