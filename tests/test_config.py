@@ -373,3 +373,15 @@ def test_sweep_relocalise_preset_is_the_trained_arm_of_session_34():
     assert OmegaConf.to_container(preset) == OmegaConf.to_container(_compose("train", arm))
     assert (preset.env.sweep_regions, preset.algo.correction_gate) == (1, "target_obstacle_search")
     assert _compose("train").env.sweep_regions == 2
+
+
+def test_sweep_learned_tracking_preset_is_sweep_relocalise_with_the_search_gate():
+    """+preset=sweep_learned_tracking (session 36) is the arm trained in docs/learning.md as `+preset=sweep_relocalise
+    algo.correction_gate=search`, and nothing else."""
+    from uav_torchrl.train import validate
+
+    preset = _compose("train", ["+preset=sweep_learned_tracking"])
+    validate(preset)
+    arm = _compose("train", ["+preset=sweep_relocalise", "algo.correction_gate=search"])
+    assert OmegaConf.to_container(preset) == OmegaConf.to_container(arm)
+    assert preset.algo.correction_gate == "search" != _compose("train", ["+preset=sweep_relocalise"]).algo.correction_gate
