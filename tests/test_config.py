@@ -384,4 +384,5 @@ def test_sweep_learned_tracking_preset_is_sweep_relocalise_with_the_search_gate(
     validate(preset)
     arm = _compose("train", ["+preset=sweep_relocalise", "algo.correction_gate=search"])
     assert OmegaConf.to_container(preset) == OmegaConf.to_container(arm)
-    assert preset.algo.correction_gate == "search" != _compose("train", ["+preset=sweep_relocalise"]).algo.correction_gate
+    held = _compose("train", ["+preset=sweep_relocalise"])
+    assert preset.algo.correction_gate == "search" != held.algo.correction_gate
