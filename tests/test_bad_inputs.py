@@ -55,6 +55,7 @@ ENV_BAD = {
     "sweep_from_step": -1,
     "sweep_skip_covered": 2.0,
     "sweep_regions": 0,
+    "planner_regions": -1,
     "k5": -1.0,
     "k6": -1.0,
     "coverage_patch": "yes",

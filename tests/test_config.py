@@ -19,19 +19,38 @@ def test_yaml_matches_dataclass_defaults():
     assert from_yaml == dataclasses.asdict(EnvConfig())
 
 
+S18_ENV = {"density_patch": 5, "obstacle_bearing_power": 2.0}  # the session-18 default's env keys over the paper's
+S36_ENV = {  # the default's (session 36) over those
+    "k5": 5.0,
+    "coverage_patch": True,
+    "shield_horizon": 2,
+    "sweep_cue": True,
+    "sweep_regions": 1,
+    "planner_regions": 2,
+}
+
+
 def test_default_env_and_predictor_are_the_paper_s_plus_the_study_keys():
-    """conf/env/default.yaml = env=paper + the density patch and the weighted bearing; conf/predict/default.yaml =
-    predict=paper + the constant-velocity fallback, as Hydra composes them and as the experiments load them."""
+    """conf/env/session18.yaml = env=paper + the density patch and the weighted bearing, conf/env/default.yaml (session
+    36) = that + the coverage reward and flags, the filter and the one-region sweep cue; conf/predict/session18.yaml =
+    predict=paper + the constant-velocity fallback, default = that + the spiral; as Hydra composes them and as the
+    experiments load them."""
     from uav_torchrl.experiments.common import group_config
 
     default, paper = _compose("train"), _compose("train", ["env=paper", "predict=paper"])
-    env, env_paper = OmegaConf.to_container(default.env), OmegaConf.to_container(paper.env)
+    s18 = _compose("train", ["env=session18", "predict=session18"])
+    env, env_paper, env_18 = (OmegaConf.to_container(c.env) for c in (default, paper, s18))
     assert env_paper == dataclasses.asdict(EnvConfig())
-    assert {k: v for k, v in env.items() if env_paper[k] != v} == {"density_patch": 5, "obstacle_bearing_power": 2.0}
-    pred, pred_paper = OmegaConf.to_container(default.predict), OmegaConf.to_container(paper.predict)
-    assert {k: v for k, v in pred.items() if pred_paper[k] != v} == {"fallback_steps": 20}
+    assert {k: v for k, v in env_18.items() if env_paper[k] != v} == S18_ENV
+    assert {k: v for k, v in env.items() if env_paper[k] != v} == S18_ENV | S36_ENV
+    pred, pred_paper, pred_18 = (OmegaConf.to_container(c.predict) for c in (default, paper, s18))
+    assert {k: v for k, v in pred_18.items() if pred_paper[k] != v} == {"fallback_steps": 20}
+    spiral = {"relocalise_steps": 150, "relocalise_spacing": 15.0}
+    assert {k: v for k, v in pred.items() if pred_paper[k] != v} == {"fallback_steps": 20} | spiral
     assert pred_paper["fallback_steps"] == 0
-    for group, name, composed in (("env", "default", env), ("env", "paper", env_paper), ("predict", "default", pred)):
+    groups = [("env", "default", env), ("env", "paper", env_paper), ("env", "session18", env_18)]
+    groups += [("predict", "default", pred), ("predict", "session18", pred_18)]
+    for group, name, composed in groups:
         assert OmegaConf.to_container(group_config(group, name)) == composed
 
 
@@ -247,18 +266,46 @@ def test_bad_experiment_keys_are_named(name, key, value):
 
 
 #: the defaults of sessions 2-17, on which every earlier command (the presets' included) was written and measured
-V1 = ["env=paper", "predict=paper", "algo=kbddpg_v1"]
+V1 = ["env=paper", "predict=paper", "state=session18", "algo=kbddpg_v1"]
 
 
-def test_the_default_is_the_session_13_arm():
-    """The default training config (session 18 on) composes exactly to the eleventh round's arm on the old
-    defaults: its measured numbers (docs/learning.md) are the default's."""
+S18 = ["env=session18", "state=session18", "predict=session18", "algo=kbddpg_s18"]
+
+
+def test_the_session18_default_is_the_session_13_arm():
+    """The default of sessions 18-35 (`+preset=session18_default`, or its four groups) composes exactly to the
+    eleventh round's arm on the old defaults: its measured numbers (docs/learning.md) are that default's."""
     arm = [*V1, "+preset=density_fallback_bearing", "algo.prior_weight=0.3", "algo.correction_gate=target_or_obstacle"]
-    default, old, v1 = _compose("train"), _compose("train", arm), _compose("train", V1)
+    default, old, v1 = _compose("train", ["+preset=session18_default"]), _compose("train", arm), _compose("train", V1)
     assert OmegaConf.to_container(default) == OmegaConf.to_container(old)
+    assert OmegaConf.to_container(default) == OmegaConf.to_container(_compose("train", S18))
     assert (v1.algo.gamma, v1.algo.prior_weight, v1.algo.correction_gate, v1.env.density_patch) == (0.99, 1, "none", 0)
     new = (default.algo.gamma, default.algo.prior_weight, default.algo.correction_gate)
     assert new == (0.9, 0.3, "target_or_obstacle")
+
+
+def test_the_default_is_the_sweep_learned_tracking_arm():
+    """The default since session 36 composes exactly to +preset=sweep_learned_tracking (5 seeds in docs/learning.md),
+    and differs from the session-18 default by the study's keys only."""
+    from uav_torchrl.train import validate
+
+    default, arm = _compose("train"), _compose("train", ["+preset=sweep_learned_tracking"])
+    validate(default)
+    assert OmegaConf.to_container(default) == OmegaConf.to_container(arm)
+    old = OmegaConf.to_container(_compose("train", ["+preset=session18_default"]))
+    new = OmegaConf.to_container(default)
+    changed = {f"{g}.{k}": v for g in new if isinstance(new[g], dict) for k, v in new[g].items() if old[g][k] != v}
+    prior = "phi_g - 10*phi_o*target_visible*(1 - sqrt(rho_o)) + 2*phi_s"
+    assert changed == {f"env.{k}": v for k, v in S36_ENV.items()} | {
+        "predict.relocalise_steps": 150,
+        "predict.relocalise_spacing": 15.0,
+        "state.search_flag": True,
+        "algo.prior": prior,
+        "algo.correction_gate": "search",
+    }
+    assert {k: v for k, v in new.items() if not isinstance(v, dict)} == {
+        k: v for k, v in old.items() if not isinstance(v, dict)
+    }
 
 
 @pytest.mark.parametrize("algo", ["ddpg", "ddpgfd", "kan_ddpg"])
@@ -308,14 +355,14 @@ def test_fallback_presets_set_exactly_their_keys_over_the_defaults(name):
 
 
 def test_coverage_reward_preset_sets_its_two_keys_over_the_default():
-    """+preset=coverage_reward (session 23) is the default with env.k5=5 and env.coverage_patch=true, the arm
+    """+preset=coverage_reward (session 23) is the session-18 default with env.k5=5 and env.coverage_patch=true, the arm
     trained as `seed=S env.k5=5 env.coverage_patch=true` in docs/learning.md, and nothing else."""
     from uav_torchrl.train import validate
 
-    plain, preset = _compose("train"), _compose("train", ["+preset=coverage_reward"])
+    plain, preset = _compose("train", ["+preset=session18_default"]), _compose("train", ["+preset=coverage_reward"])
     validate(preset)
     assert OmegaConf.to_container(preset) == OmegaConf.to_container(
-        _compose("train", ["env.k5=5.0", "env.coverage_patch=true"])
+        _compose("train", ["+preset=session18_default", "env.k5=5.0", "env.coverage_patch=true"])
     )
     assert (plain.env.k5, plain.env.coverage_patch) == (0.0, False)
     assert (preset.env.k5, preset.env.coverage_patch) == (5.0, True)
@@ -350,7 +397,7 @@ def test_coverage_relocalise_preset_is_coverage_pursuit_with_the_spiral():
         )
     )
     assert (preset.predict.relocalise_steps, preset.env.shield_horizon) == (150, 2)
-    assert _compose("train").predict.relocalise_steps == 0
+    assert _compose("train", ["+preset=session18_default"]).predict.relocalise_steps == 0
 
 
 def test_sweep_relocalise_preset_is_the_trained_arm_of_session_34():
@@ -372,7 +419,7 @@ def test_sweep_relocalise_preset_is_the_trained_arm_of_session_34():
     ]
     assert OmegaConf.to_container(preset) == OmegaConf.to_container(_compose("train", arm))
     assert (preset.env.sweep_regions, preset.algo.correction_gate) == (1, "target_obstacle_search")
-    assert _compose("train").env.sweep_regions == 2
+    assert _compose("train", ["+preset=session18_default"]).env.sweep_regions == 2
 
 
 def test_sweep_learned_tracking_preset_is_sweep_relocalise_with_the_search_gate():
@@ -382,7 +429,7 @@ def test_sweep_learned_tracking_preset_is_sweep_relocalise_with_the_search_gate(
 
     preset = _compose("train", ["+preset=sweep_learned_tracking"])
     validate(preset)
-    arm = _compose("train", ["+preset=sweep_relocalise", "algo.correction_gate=search"])
+    arm = _compose("train", ["+preset=sweep_relocalise", "algo.correction_gate=search", "env.planner_regions=2"])
     assert OmegaConf.to_container(preset) == OmegaConf.to_container(arm)
     held = _compose("train", ["+preset=sweep_relocalise"])
     assert preset.algo.correction_gate == "search" != held.algo.correction_gate

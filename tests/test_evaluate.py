@@ -240,8 +240,9 @@ def test_compare_start_reproduces_the_training_before_after(tmp_path, monkeypatc
     over = {"episodes": 1, "env.max_steps": 40, "warmup_frames": 10, "batch_size": 8, "frames_per_batch": 10}
     over |= {"eval_every": 0, "final_eval_episodes": 3, "eval_suite_seed": 7, "progress": False}
     over |= {"algo.actor_delay_frames": 0}
-    train(cfg_for(**over), tmp_path)
-    env_config = EnvConfig(max_steps=40)
+    cfg = cfg_for(**over)
+    train(cfg, tmp_path)
+    env_config = EnvConfig.from_any(cfg.env)  # the training env (the default's filter and coverage reward)
     ck = str(tmp_path / "checkpoint.pt")
     again = compare_to_start(
         start_agent_from_checkpoint(ck, env_config), agent_from_checkpoint(ck, env_config), env_config, 3, 7

@@ -16,7 +16,8 @@ def test_untrained_kbddpg_actor_reads_back_as_the_prior(tmp_path):
     from uav_torchrl.explain import explain
 
     (tmp_path / "run").mkdir()
-    assert run_module("uav_torchrl.train", "algo=kbddpg", *SHORT, cwd=tmp_path / "run").returncode == 0
+    # the session-18 KbDDPG (prior phi_g - 10 phi_o); the default's gate opens only after a first sighting
+    assert run_module("uav_torchrl.train", "+preset=session18_default", *SHORT, cwd=tmp_path / "run").returncode == 0
     out, ckpt = tmp_path / "explain", str(tmp_path / "run" / "checkpoint.pt")
     result = explain(ckpt, EnvConfig(max_steps=60), episodes=2, fit_worlds=1, out=out)
     phi_g, phi_o = sympy.symbols("phi_g phi_o")
@@ -47,8 +48,8 @@ def test_gated_actor_survives_its_checkpoint_and_explains_with_its_gate(tmp_path
     from uav_torchrl.explain import explain
 
     (tmp_path / "run").mkdir()
-    train = ["algo=kbddpg", "algo.correction_gate=target", "algo.actor_delay_frames=0", "batch_size=16"]
-    train += ["env=paper", "predict=paper"]  # the paper's 30-column state, whose flag columns the test sets
+    train = ["algo=kbddpg_s18", "algo.correction_gate=target", "algo.actor_delay_frames=0", "batch_size=16"]
+    train += ["env=paper", "predict=paper", "state=session18"]  # the 30-column state whose flag columns the test sets
     short = ["episodes=1", "env.max_steps=40", "warmup_frames=16", "final_eval_episodes=0", "eval_every=0"]
     assert run_module("uav_torchrl.train", *train, *short, cwd=tmp_path / "run").returncode == 0
     ckpt = str(tmp_path / "run" / "checkpoint.pt")

@@ -118,7 +118,8 @@ def test_critic_probe_fits_and_checks(tmp_path):
     over = {"episodes": 1, "env.max_steps": 40, "warmup_frames": 10, "batch_size": 8, "frames_per_batch": 10}
     over |= {"eval_every": 0, "final_eval_episodes": 0, "progress": False, "use_predictor": False}
     train(cfg_for(**over), tmp_path)
-    cfg = {"checkpoint": str(tmp_path / "checkpoint.pt"), "env": {"max_steps": 40}, "actor": "start", "sigma": 0.3}
+    env = {"max_steps": 40, "shield_horizon": 2}  # the default's filter: its prior leaves the avoiding to it
+    cfg = {"checkpoint": str(tmp_path / "checkpoint.pt"), "env": env, "actor": "start", "sigma": 0.3}
     cfg |= {"gamma": 0.0, "worlds": 4, "episodes": 2, "updates": 300, "batch_size": 64, "lr": 2e-3, "tau": 0.005}
     cfg |= {"seed": 0, "grad_pairs": 6, "grad_step": 5, "grad_delta": 0.2, "grad_repeats": 2}
     out = critic_probe(cfg)

@@ -196,6 +196,18 @@ def test_sweep_regions_sets_the_waypoints_of_the_cue_and_of_the_planner():
         EnvConfig(sweep_regions=0).validate()
 
 
+def test_planner_regions_sets_the_planners_waypoints_and_leaves_the_cues():
+    # session 36: the default's cue sweeps one region while the paper's planner keeps its 2 x 2 sub-regions
+    env = UAVSearchTrackEnv(num_envs=2, seed=3, sweep_cue=True, sweep_regions=1, planner_regions=2)
+    size, r = env.config.size, env.config.fov_radius
+    assert torch.equal(env._sweep.waypoints, coverage_waypoints(size, r, regions_per_side=1))
+    assert torch.equal(make_policy("cpp", env.config).waypoints, coverage_waypoints(size, r, regions_per_side=2))
+    follow = EnvConfig(sweep_regions=1, planner_regions=0)  # 0: the planner follows sweep_regions (as before)
+    assert torch.equal(make_policy("cpp", follow).waypoints, coverage_waypoints(size, r, regions_per_side=1))
+    with pytest.raises(ValueError, match=r"^env.planner_regions=-1: must be at least 0"):
+        EnvConfig(planner_regions=-1).validate()
+
+
 def test_every_sweep_key_is_evaluated_as_trained():
     from uav_torchrl.algos.checkpoint import OBSERVED_ENV_KEYS
 

@@ -142,6 +142,7 @@ def test_state_yaml_matches_defaults():
     from uav_torchrl.transforms import STATE_DEFAULTS
 
     path = Path(__file__).resolve().parent.parent / "conf" / "state" / "default.yaml"
-    assert OmegaConf.to_container(OmegaConf.load(path)) == STATE_DEFAULTS
+    assert OmegaConf.to_container(OmegaConf.load(path)) == {**STATE_DEFAULTS, "search_flag": True}  # session 36
+    assert OmegaConf.to_container(OmegaConf.load(path.with_name("session18.yaml"))) == STATE_DEFAULTS
     paper = OmegaConf.to_container(OmegaConf.load(path.with_name("paper.yaml")))
     assert paper == {**STATE_DEFAULTS, "frame": "world"}

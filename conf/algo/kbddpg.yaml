@@ -1,8 +1,10 @@
 # KbDDPG (Sec 3.5): KAN actor with the prior policy compiled in, extended by 2 trainable nodes.
-# Defaults chosen by the issue 12 study (docs/learning.md), trained in the default env and predictor (conf/env/default.yaml,
-# conf/predict/default.yaml). The paper-literal set-up: algo=kbddpg_paper state=paper env=paper predict=paper.
+# Defaults chosen by the issue 12 study (docs/learning.md; since session 36 its +preset=sweep_learned_tracking arm), trained
+# in the default env, state and predictor (conf/env/default.yaml, conf/state/default.yaml, conf/predict/default.yaml).
+# The paper-literal set-up: algo=kbddpg_paper state=paper env=paper predict=paper; the default of sessions 18-35:
+# algo=kbddpg_s18 state=session18 env=session18 predict=session18.
 name: kbddpg
-prior: "phi_g - 10*phi_o"   # Sec 4.1 prior over policy_observation entries (k_p = 10)
+prior: "phi_g - 10*phi_o*target_visible*(1 - sqrt(rho_o)) + 2*phi_s"  # session 34 (beyond the paper): pursuit, avoiding obstacles only while the target is seen (weight 10 (1 - sqrt(rho_o))), the coverage sweep's bearing phi_s while searching; the filter avoids (Sec 4.1: phi_g - 10*phi_o)
 extra_nodes: 2              # Sec 4.1: KAN nodes added after embedding the prior
 kan_impl: lean              # lean (vectorised LeanKAN) | pykan (pykan's MultKAN, the reference, ~7x slower)
 spline_grid: unit            # unit: pykan's [-1, 1] grid for every input (the paper) | angles: the bearings' (phi_*) grid on [-pi, pi] (beyond the paper)
@@ -22,7 +24,7 @@ critic_activation: relu      # relu critic (issue 12 study; paper-literal: tanh,
 critic_layer_norm: false     # LayerNorm after each critic hidden layer
 critic_privileged: false     # beyond the paper: the critic also reads privileged_obs (needs env.privileged_blocks > 0); the actor never does
 action_bound: clamp          # clamp: zero actor gradient outside [-omega_max, omega_max] | inward: passes it where it points back in
-correction_gate: target_or_obstacle  # issue 12 study (session 13, beyond the paper): the actor outputs the prior exactly while the target or an obstacle is in view (none | target | target_or_obstacle | target_obstacle_search: also until the first sighting, needs state.search_flag=true | search: the search only); KbDDPG only
+correction_gate: search     # issue 12 study (session 35, beyond the paper): the actor outputs the prior exactly until the episode's first sighting, the learned correction acts after it (session 13's: target_or_obstacle, while the target or an obstacle is in view) (none | target | target_or_obstacle | target_obstacle_search: also until the first sighting, needs state.search_flag=true | search: the search only); KbDDPG only
 avoid_first_range: 0          # beyond the paper (needs correction_gate): where the gate holds the prior and an obstacle is closer than this (cells), the prior reads phi_g = 0
 loss: ddpg                   # ddpg (the paper: TorchRL DDPGLoss) | td3 (TorchRL TD3Loss: two critics, smoothed target; beyond the paper)
 policy_delay: 1              # actor step every this many critic steps (TD3 uses 2)

@@ -47,6 +47,7 @@ sweep_until: always      # with sweep_cue (session 17): first_sighting = the cue
 sweep_from_step: 0       # with sweep_cue (session 22): T > 0 = the cue is 0 before step T, the sweep restarts at step T
 sweep_skip_covered: 0.0  # with sweep_cue (session 22): q > 0 = the cursor skips waypoints whose lanes' sample points are >= q covered
 sweep_regions: 2         # session 34: sub-regions per side of the sweep, the cue's and the coverage planner's (2 as before; 1 = one serpentine over the whole map)
+planner_regions: 0       # session 36: the coverage planner's sub-regions per side instead of sweep_regions (0: follow sweep_regions)
 privileged_blocks: 0      # > 0 (beyond the paper): emit privileged_obs for an asymmetric critic (algo.critic_privileged)
 privileged_coverage: false  # session 25: privileged_obs also carries each block's share of never-seen cells (needs privileged_blocks)
 # beyond the paper (issue 12, session 5): the local information density in the actor's state; 0 = off (the paper)

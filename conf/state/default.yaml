@@ -9,4 +9,4 @@ normalise: true    # ranges / R, window means / (v * history_length); bearings i
 frame: body        # history in the UAV heading frame (issue 12 study); world: Sec 3.1 as written (state=paper)
 density_gate: false  # beyond the paper: density_obs entries d_0.. read 0 while the target or an obstacle is in view (env.density_patch > 0)
 flag_hold: 0       # beyond the paper: the target flag of the state stays on this many steps after the target was last seen (with algo.correction_gate=target: the prior holds that long after a loss)
-search_flag: false  # beyond the paper: a last state column `searching`, 1 until the target is first seen this episode (for algo.correction_gate=target_obstacle_search)
+search_flag: true  # beyond the paper (default since session 36): a last state column `searching`, 1 until the target is first seen this episode (for algo.correction_gate=search | target_obstacle_search)

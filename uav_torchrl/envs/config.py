@@ -72,6 +72,7 @@ class EnvConfig:
     sweep_from_step: int = 0  # T > 0 (session 22): the sweep cue is 0 before step T; at step T the sweep restarts
     sweep_skip_covered: float = 0.0  # q > 0 (session 22): the cursor skips waypoints whose lanes are >= q covered
     sweep_regions: int = 2  # session 34: sub-regions per side of the sweep, the cue's and the coverage planner's
+    planner_regions: int = 0  # session 36: the coverage planner's sub-regions per side instead (0: sweep_regions)
     # --- beyond the paper (issue 12): what an asymmetric critic sees and the actor does not -------------
     privileged_blocks: int = 0  # > 0: emit privileged_obs (B x B block means of Phi, true target offset, pose, time)
     privileged_coverage: bool = False  # session 25: privileged_obs also carries the B x B blocks' never-seen shares
@@ -230,6 +231,8 @@ class EnvConfig:
             bad("sweep_skip_covered", "needs env.sweep_cue=true (it changes the sweep cue's cursor)")
         if number("sweep_regions", integer=True) < 1:
             bad("sweep_regions", "must be at least 1")
+        if number("planner_regions", integer=True) < 0:
+            bad("planner_regions", "must be at least 0 (0: the planner follows env.sweep_regions)")
         if self.k6 > 0 and not self.sweep_cue:
             bad("k6", "needs env.sweep_cue=true (r6 pays for progress toward the sweep cue's waypoint)")
         if not 0 <= number("privileged_blocks", integer=True) <= min(16, self.size):
