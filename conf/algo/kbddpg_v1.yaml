@@ -1,6 +1,7 @@
 # KbDDPG's default of the issue 12 study's sessions 2-17 (docs/learning.md), kept so every command written before
-# session 18 reproduces: put env=paper predict=paper state=session18 algo=kbddpg_v1 in front of it (the default since then:
-# conf/algo/kbddpg.yaml, + discount 0.9, prior anchor 0.3, the target_or_obstacle gate, trained in conf/env/default.yaml).
+# session 18 reproduces: put env=paper predict=paper state=session18 algo=kbddpg_v1 in front of it (the default of
+# sessions 18-35: conf/algo/kbddpg_s18.yaml, + discount 0.9, prior anchor 0.3, the target_or_obstacle gate, trained in
+# conf/env/session18.yaml).
 name: kbddpg
 prior: "phi_g - 10*phi_o"   # Sec 4.1 prior over policy_observation entries (k_p = 10)
 extra_nodes: 2              # Sec 4.1: KAN nodes added after embedding the prior
