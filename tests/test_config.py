@@ -284,6 +284,19 @@ def test_the_session18_default_is_the_session_13_arm():
     assert new == (0.9, 0.3, "target_or_obstacle")
 
 
+@pytest.mark.parametrize("algo", ["ddpg", "ddpgfd", "kan_ddpg"])
+def test_the_session18_default_keeps_a_baseline_named_on_the_command_line(algo):
+    """`algo=A +preset=session18_default` trains baseline A (its own algo keys) in the session-18 env, state and
+    predictor: the command line's algo wins over the preset's KbDDPG."""
+    from uav_torchrl.train import validate
+
+    cfg = _compose("train", [f"algo={algo}", "+preset=session18_default"])
+    validate(cfg)
+    plain = _compose("train", [f"algo={algo}", "env=session18", "state=session18", "predict=session18"])
+    assert OmegaConf.to_container(cfg) == OmegaConf.to_container(plain)
+    assert cfg.algo.name == algo and cfg.env.k5 == 0.0
+
+
 def test_the_default_is_the_sweep_learned_tracking_arm():
     """The default since session 36 composes exactly to +preset=sweep_learned_tracking (5 seeds in docs/learning.md),
     and differs from the session-18 default by the study's keys only."""
