@@ -129,11 +129,12 @@ def test_device_key_resolves_and_names_bad_values():
 
 def test_every_algo_yaml_key_has_a_check():
     from uav_torchrl.algos.schema import ALGO_KEYS, validate_algo
+    from uav_torchrl.experiments.common import group_config
 
     root = Path(__file__).resolve().parent.parent / "conf" / "algo"
     seen = set()
-    for path in sorted(root.glob("*.yaml")):
-        cfg = OmegaConf.to_container(OmegaConf.merge(OmegaConf.load(path), {"seed": 0}), resolve=True)
+    for path in sorted(root.glob("*.yaml")):  # as Hydra composes each (kbddpg.yaml is kbddpg_s18.yaml + 2 keys)
+        cfg = OmegaConf.to_container(OmegaConf.merge(group_config("algo", path.stem), {"seed": 0}), resolve=True)
         validate_algo(cfg)  # the shipped configs pass
         seen |= set(cfg)
     assert seen == set(ALGO_KEYS)  # and no check is for a key no config has

@@ -139,10 +139,12 @@ def test_state_yaml_matches_defaults():
 
     from omegaconf import OmegaConf
 
+    from uav_torchrl.experiments.common import group_config
     from uav_torchrl.transforms import STATE_DEFAULTS
 
     path = Path(__file__).resolve().parent.parent / "conf" / "state" / "default.yaml"
-    assert OmegaConf.to_container(OmegaConf.load(path)) == {**STATE_DEFAULTS, "search_flag": True}  # session 36
+    # session 36: the default is session18.yaml with the search flag, as Hydra composes it
+    assert OmegaConf.to_container(group_config("state", "default")) == {**STATE_DEFAULTS, "search_flag": True}
     assert OmegaConf.to_container(OmegaConf.load(path.with_name("session18.yaml"))) == STATE_DEFAULTS
     paper = OmegaConf.to_container(OmegaConf.load(path.with_name("paper.yaml")))
     assert paper == {**STATE_DEFAULTS, "frame": "world"}

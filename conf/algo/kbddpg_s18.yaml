@@ -1,7 +1,7 @@
-# KbDDPG as the session-18 default (kept so every command written in sessions 18-35 reproduces: put env=session18 state=session18 predict=session18 algo=kbddpg_s18 in front of it, or +preset=session18_default).
-# KbDDPG (Sec 3.5): KAN actor with the prior policy compiled in, extended by 2 trainable nodes.
-# Defaults chosen by the issue 12 study (docs/learning.md) up to session 18, trained in that default's env and predictor
-# (conf/env/session18.yaml, conf/predict/session18.yaml). The paper-literal set-up: algo=kbddpg_paper state=paper env=paper predict=paper.
+# KbDDPG (Sec 3.5): KAN actor with the prior policy compiled in, extended by 2 trainable nodes. Every key, as the
+# session-18 default (sessions 18-35) had them, chosen by the issue 12 study (docs/learning.md) and trained in
+# env=session18 state=session18 predict=session18; the default (conf/algo/kbddpg.yaml) builds on it.
+# The paper-literal set-up: algo=kbddpg_paper state=paper env=paper predict=paper.
 name: kbddpg
 prior: "phi_g - 10*phi_o"   # Sec 4.1 prior over policy_observation entries (k_p = 10)
 extra_nodes: 2              # Sec 4.1: KAN nodes added after embedding the prior

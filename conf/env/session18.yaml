@@ -1,6 +1,6 @@
-# The environment of the session-18 default (kept so every command written in sessions 18-35 reproduces: put env=session18 state=session18 predict=session18 algo=kbddpg_s18 in front of it, or +preset=session18_default).
-# Then the default environment: the paper's (conf/env/paper.yaml, = uav_torchrl.envs.EnvConfig's defaults) plus the two
-# env changes of the issue 12 study that the default KbDDPG is trained with (docs/learning.md). env=paper drops them.
+# The environment of the session-18 default (sessions 18-35; env=session18 runs their commands as measured): the
+# paper's (conf/env/paper.yaml, = uav_torchrl.envs.EnvConfig's defaults) plus the two env changes of the issue 12 study
+# that default's KbDDPG was trained with (docs/learning.md). The default (conf/env/default.yaml) builds on it.
 defaults:
   - paper
   - _self_

@@ -1,6 +1,6 @@
-# The predictor of the session-18 default (kept so every command written in sessions 18-35 reproduces: put env=session18 state=session18 predict=session18 algo=kbddpg_s18 in front of it, or +preset=session18_default).
-# Then the default predictor: the paper's GP (conf/predict/paper.yaml) plus the issue 12 study's constant-velocity
-# fallback (docs/learning.md, fifth round). predict=paper drops it.
+# The predictor of the session-18 default (sessions 18-35; predict=session18): the paper's GP (conf/predict/paper.yaml)
+# plus the issue 12 study's constant-velocity fallback (docs/learning.md, fifth round). predict=paper drops it; the
+# default (conf/predict/default.yaml) builds on it.
 defaults:
   - paper
   - _self_

@@ -1,5 +1,5 @@
-# The state extraction of the session-18 default (kept so every command written in sessions 18-35 reproduces: put env=session18 state=session18 predict=session18 algo=kbddpg_s18 in front of it, or +preset=session18_default).
-# State extraction (Sec 3.1): keys of uav_torchrl.transforms.make_state_transforms (STATE_DEFAULTS).
+# State extraction (Sec 3.1) of the session-18 default (sessions 18-35; state=session18): the keys of
+# uav_torchrl.transforms.make_state_transforms, = STATE_DEFAULTS. The default (conf/state/default.yaml) builds on it.
 # Table 1 gives d = 4, u = 3 and a 100-step history; the paper's state length 40 is not reachable with
 # them (12 windows of w0 = 1 use 84 of 100 points, a 13th would need 101): 12 windows, h_s of 24 values.
 w0: 1              # W(0): points in the newest window
