@@ -217,3 +217,16 @@ def test_fig7_paired_by_world_matches_a_hand_computation():
     half = 1.959964 * math.sqrt(0.045) / math.sqrt(2)
     assert paired[0.03]["ci_high"] - paired[0.03]["mean"] == pytest.approx(half, rel=1e-5)
     assert paired[0.015]["mean"] == 0.0 and paired[0.03]["n"] == 2
+
+
+def test_fig12_start_verdict_counts_a_collision_tie_by_tracking():
+    """Inside the safety filter every agent collides ~never: a tie goes to the longer tracking, a loss stays one."""
+    from uav_torchrl.experiments.fig11_12_training import better_start
+
+    def res(coll: float, track: float) -> dict:
+        return {"collision_first10": {"mean": coll}, "tracking_steps_first10": {"mean": track}}
+
+    assert better_start(res(0.4, 50.0), res(1.0, 0.0), 10)  # the paper's case: fewer collisions
+    assert better_start(res(0.0, 300.0), res(0.0, 20.0), 10)  # a tie at 0, longer tracking
+    assert not better_start(res(0.0, 20.0), res(0.0, 300.0), 10)  # a tie, shorter tracking
+    assert not better_start(res(0.1, 300.0), res(0.0, 20.0), 10)  # more collisions: tracking cannot buy it back
