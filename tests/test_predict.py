@@ -108,6 +108,24 @@ def test_gp_refuses_bad_input_and_round_trips(tmp_path):
         GPAccelerationPredictor(w=3, m=1).load_state_dict(gp.state_dict())
 
 
+def test_gp_state_leaves_the_cholesky_factor_out_and_reloads_bit_for_bit():
+    """The N x N factor is recomputed on load: the state is ~N/40 times smaller, the predictions identical,
+    and a state written with the factor (before session 37) still loads."""
+    gp = GPAccelerationPredictor(w=3, m=2, learn_iters=5).fit(torch.randn(300, 6), torch.randn(300, 4))
+    state = gp.state_dict()
+    assert "chol" not in state
+    back = GPAccelerationPredictor(w=3, m=2)
+    back.load_state_dict(state)
+    xq = torch.randn(7, 6)
+    for a, b in zip(back.predict(xq), gp.predict(xq), strict=True):
+        assert torch.equal(a, b)
+    old = GPAccelerationPredictor(w=3, m=2)
+    old.load_state_dict({**state, "chol": gp._chol})
+    assert torch.equal(old.predict(xq)[1], gp.predict(xq)[1])
+    with pytest.raises(ValueError, match="inconsistent"):
+        old.load_state_dict({**state, "chol": gp._chol[:5]})
+
+
 @pytest.mark.parametrize("kw,key", [({"w": 0}, "w"), ({"m": -1}, "m"), ({"lengthscale": -1.0}, "lengthscale")])
 def test_bad_predictor_parameters_are_named(kw, key):
     with pytest.raises(ValueError, match=f"predict.{key}="):

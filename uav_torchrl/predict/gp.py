@@ -119,12 +119,17 @@ class GPAccelerationPredictor:
         with torch.enable_grad():
             self._learn(x.float(), yc.float())
         self.kernel = self.kernel.double()
+        self._chol = self._cholesky(x)
         with torch.no_grad():
-            k = self.kernel(x).to_dense() + self.noise * torch.eye(len(x), dtype=x.dtype)
-            self._chol = torch.linalg.cholesky(k)
             self._alpha = torch.cholesky_solve(yc, self._chol)
         self._x = x
         return self
+
+    @torch.no_grad()
+    def _cholesky(self, x: torch.Tensor) -> torch.Tensor:
+        """L with L L^T = K(X, X) + noise I: the same operations at fit and at load, so a reloaded predictor
+        predicts bit for bit what the fitted one did."""
+        return torch.linalg.cholesky(self.kernel(x).to_dense() + self.noise * torch.eye(len(x), dtype=x.dtype))
 
     @torch.no_grad()
     def predict(self, xq: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -147,8 +152,7 @@ class GPAccelerationPredictor:
             "m": self.m,
             "noise": self.noise,
             "kernel": self.kernel.state_dict(),
-            "x": self._x,
-            "chol": self._chol,
+            "x": self._x,  # the Cholesky factor is left out (N x N doubles, 18 MB at N = 1500): recomputed on load
             "alpha": self._alpha,
             "y_mean": self._y_mean,
         }
@@ -158,12 +162,16 @@ class GPAccelerationPredictor:
         try:
             if (state["w"], state["m"]) != (self.w, self.m):
                 raise ValueError(f"predictor state is for w={state['w']}, m={state['m']}, not w={self.w}, m={self.m}")
-            x, chol, alpha = state["x"], state["chol"], state["alpha"]
-            if x is not None and (chol.shape != (len(x), len(x)) or alpha.shape != (len(x), 2 * self.m)):
+            x, chol, alpha = state["x"], state.get("chol"), state["alpha"]  # states before session 37 hold chol
+            if x is not None and (
+                (chol is not None and chol.shape != (len(x), len(x))) or alpha.shape != (len(x), 2 * self.m)
+            ):
                 raise ValueError("predictor state has inconsistent tensor shapes")
             self.kernel.load_state_dict(state["kernel"])
             self.kernel = self.kernel.double()
             self.noise = float(state["noise"])
+            if x is not None and chol is None:
+                chol = self._cholesky(x)
             self._x, self._chol, self._alpha, self._y_mean = x, chol, alpha, state["y_mean"]
         except (KeyError, TypeError, AttributeError, RuntimeError) as err:
             raise ValueError(f"corrupt predictor state: {err!r}") from err
