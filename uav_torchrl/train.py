@@ -39,7 +39,7 @@ from uav_torchrl.algos import (
     save_checkpoint,
 )
 from uav_torchrl.algos.averaging import make_average, update_average
-from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT, buffer_state, load_buffer_state
+from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT, buffer_state, load_buffer_state, refuse_policy_only
 from uav_torchrl.algos.diagnostics import DIAGNOSTIC_FIELDS, held_out_diagnostics
 from uav_torchrl.algos.factory import (
     OBS,
@@ -395,6 +395,7 @@ def restore(run: Run, path: str) -> dict[str, Any]:
     """Load a checkpoint into ``run`` (networks, targets, optimisers, buffers, noise, GP, logs, counters);
     returns it: the global RNG and the GP data are set after the collector exists (:func:`train`)."""
     state = load_checkpoint(path, str(run.algo.name))
+    refuse_policy_only(state, path, "resume", "replay buffer, optimisers or critic to resume from")
     check_same_config(state, run.config, path)
     try:
         run.loss.load_state_dict(state["loss"])

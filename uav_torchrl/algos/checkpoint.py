@@ -59,6 +59,26 @@ def load_checkpoint(path: str | Path, algo_name: str | None, key: str = "resume"
     return state
 
 
+#: what a trained agent needs (:func:`agent_from_state`; its config, logs and GP): a policy-only export keeps these
+#: and drops what only resuming needs (replay buffers, optimisers, critic and targets, noise and RNG states)
+POLICY_KEYS = ("format", "algo", "config", "rows", "evals", "frames", "updates", "actor", "actor_average", "predictor")
+
+
+def policy_only(state: Mapping[str, Any]) -> dict[str, Any]:
+    """A training checkpoint reduced to its agent (~1 MB instead of ~10-30 MB): evaluate, explain, rollout and the
+    figure scripts read it like the full file; resuming or reading the critic refuses it by name."""
+    return {**{k: state.get(k) for k in POLICY_KEYS}, "policy_only": True}
+
+
+def refuse_policy_only(state: Mapping[str, Any], path: str | Path, key: str, needs: str) -> None:
+    """One ValueError naming ``key`` if ``state`` is a :func:`policy_only` export (it has no ``needs``)."""
+    if state.get("policy_only"):
+        raise ValueError(
+            f"{key}={str(path)!r}: a policy-only checkpoint (uav_torchrl.export_policy) holds no {needs}; "
+            "pass the training run's checkpoint.pt"
+        )
+
+
 def buffer_state(buffer) -> dict[str, Any]:
     """A replay buffer's filled part (storage order), its write cursor and sampler state: what an exact
     resume needs, without the unused (uninitialised) capacity ``state_dict()`` would also store."""

@@ -34,13 +34,14 @@ def diagnose(
     with ``grad_pairs`` > 0 the action-gradient check for each perturbation size in ``grad_deltas``
     (``grad_repeats`` futures per pair: > 1 also measures how much of the Monte-Carlo slope is signal)."""
     from uav_torchrl.algos import load_checkpoint, make_actor, make_critic, make_env
-    from uav_torchrl.algos.checkpoint import agent_from_state
+    from uav_torchrl.algos.checkpoint import agent_from_state, refuse_policy_only
     from uav_torchrl.algos.diagnostics import action_gradient_check, held_out_diagnostics
     from uav_torchrl.algos.factory import make_algo_loss, sync_critic
     from uav_torchrl.envs import EnvConfig
     from uav_torchrl.train import UPDATE_DIAGNOSTICS
 
     state = load_checkpoint(checkpoint, None, key="checkpoint")
+    refuse_policy_only(state, checkpoint, "checkpoint", "critic to diagnose")
     trained_env = state["config"].get("env") or {}  # an asymmetric critic needs the env's privileged_obs
     env_config = EnvConfig.from_any(env, privileged_blocks=int(trained_env.get("privileged_blocks", 0)))
     agent = agent_from_state(state, checkpoint, env_config)  # the file is read once
