@@ -27,6 +27,7 @@ def trained(tmp_path_factory):
 
 def test_the_export_is_small_and_evaluates_like_the_checkpoint(trained):
     from uav_torchrl.algos import load_checkpoint
+    from uav_torchrl.algos.checkpoint import policy_only
     from uav_torchrl.evaluate import evaluate_policy
 
     full, slim, _ = trained
@@ -34,6 +35,8 @@ def test_the_export_is_small_and_evaluates_like_the_checkpoint(trained):
     assert state["predictor"]["x"] is not None  # the GP came along (its data, not its N x N factor)
     assert {"buffer", "opt_actor", "opt_critic", "loss"}.isdisjoint(k for k, v in state.items() if v is not None)
     assert slim.stat().st_size < full.stat().st_size / 3
+    older = {**state, "predictor": {**state["predictor"], "chol": torch.eye(3)}}  # written before session 37
+    assert "chol" not in policy_only(older)["predictor"]
     env = EnvConfig(size=50, max_steps=120, num_obstacles=2, num_occlusions=1)
     _, a = evaluate_policy("checkpoint", env, episodes=3, checkpoint=str(full))
     _, b = evaluate_policy("checkpoint", env, episodes=3, checkpoint=str(slim))
