@@ -189,15 +189,20 @@ def test_alpha_sweep_takes_only_its_algorithms_checkpoints(tmp_path):
     from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT
     from uav_torchrl.experiments.fig7_alpha import checkpoints
 
-    for i, (algo, alpha, seed) in enumerate([("kbddpg", 0.015, 0), ("ddpg", 0.015, 0), ("kbddpg", 0.03, 2)]):
+    runs = [("kbddpg", 0.015, 0, "checkpoint.pt"), ("ddpg", 0.015, 0, "checkpoint.pt")]
+    runs.append(("kbddpg", 0.03, 2, "policy.pt"))
+    for i, (algo, alpha, seed, name) in enumerate(runs):  # policy.pt: an export_policy file (docs/data/)
         d = tmp_path / "sweep" / str(i)
         d.mkdir(parents=True)
         state = {"format": CHECKPOINT_FORMAT, "algo": algo, "config": {"env": {"alpha": alpha}}}
-        torch.save(state, d / "checkpoint.pt")
+        torch.save(state, d / name)
         (d / "resolved_config.yaml").write_text(f"seed: {seed}\n")
+    torch.save({"format": CHECKPOINT_FORMAT, "algo": "kbddpg", "config": {"env": {"alpha": 0.9}}}, d / "checkpoint.pt")
     cfg = OmegaConf.create({"sweep_dir": str(tmp_path / "sweep"), "algo": "kbddpg"})
-    found = checkpoints(cfg, tmp_path)
-    assert [(a, s) for a, s, _ in found] == [(0.015, 0), (0.03, 2)]
+    found = checkpoints(cfg, tmp_path)  # a folder with both files: its checkpoint.pt
+    assert [(a, s) for a, s, _ in found] == [(0.015, 0), (0.9, 2)]
+    (d / "checkpoint.pt").unlink()
+    assert [(a, s, p.rsplit('/', 1)[-1]) for a, s, p in checkpoints(cfg, tmp_path)][1] == (0.03, 2, "policy.pt")
     cfg.algo = "kan_ddpg"
     with pytest.raises(ValueError, match="algo='kan_ddpg'"):
         checkpoints(cfg, tmp_path)

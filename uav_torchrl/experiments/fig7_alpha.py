@@ -48,19 +48,22 @@ def checkpoints(cfg: DictConfig, out: Path) -> list[tuple[float, int, str]]:
     """(alpha, seed, checkpoint path) of every trained agent: from ``sweep_dir`` or trained here.
 
     Sweep runs of another algorithm than ``algo`` are skipped, so a mixed training sweep (the KbDDPG
-    runs of the Figure 11/12 sweep train at the default alpha) can add its runs to this figure."""
+    runs of the Figure 11/12 sweep train at the default alpha) can add its runs to this figure. A run folder
+    without ``checkpoint.pt`` may hold its ``uav_torchrl.export_policy`` export as ``policy.pt`` (``docs/data/``)."""
     sweeps = sweep_dirs(cfg)
     if sweeps:
         found = []
         for d in sweeps:
-            for ckpt in sorted(d.glob("*/checkpoint.pt")):
+            runs = sorted({p.parent for name in ("checkpoint.pt", "policy.pt") for p in d.glob(f"*/{name}")})
+            for run in runs:
+                ckpt = run / "checkpoint.pt" if (run / "checkpoint.pt").exists() else run / "policy.pt"
                 state = load_checkpoint(ckpt, None, key="sweep_dir")
                 if state["algo"] != str(cfg.algo):
                     continue
                 seed = int(OmegaConf.load(ckpt.parent / "resolved_config.yaml").seed)
                 found.append((float(state["config"]["env"]["alpha"]), seed, str(ckpt)))
         if not found:
-            raise ValueError(f"sweep_dir={cfg.sweep_dir!r}: no checkpoint.pt of algo={cfg.algo!r} found")
+            raise ValueError(f"sweep_dir={cfg.sweep_dir!r}: no checkpoint.pt or policy.pt of algo={cfg.algo!r} found")
         return found
     prof = profile(cfg)
     overrides = OmegaConf.to_container(prof.get("overrides", {}), resolve=True)
