@@ -2,8 +2,8 @@
 
 The export keeps the actor (and its weight average), the GP predictor, the run's config and logs, and drops what
 only resuming needs (replay buffers, optimisers, critic and target networks, noise and RNG states): ~1 MB instead
-of ~10-30 MB, small enough to keep beside a figure's data (``docs/data/``). ``evaluate``, ``explain``, ``rollout``
-and the figure scripts read it like the full file; ``resume=`` and ``diagnose`` refuse it by name.
+of ~10-30 MB, small enough to keep beside a figure's data (``docs/data/``). ``evaluate``, ``explain`` and the
+figure scripts read it like the full file; ``resume=`` and ``diagnose`` refuse it by name.
 """
 
 from __future__ import annotations
