@@ -54,3 +54,25 @@ def test_a_kept_policy_is_the_runs_own_export(policy):
     with open(policy.parent / "episodes.csv") as f:
         rewards = [float(r["reward"]) for r in csv.DictReader(f)]
     assert [float(r["reward"]) for r in state["rows"]] == pytest.approx(rewards)
+
+
+def _listed_runs() -> dict[str, list[str]]:
+    """The table of runs in docs/data/README.md: run folder -> its cells."""
+    rows = {}
+    for line in (DATA / "README.md").read_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if line.startswith("| `") and len(cells) == 4:
+            rows[cells[0].strip("`")] = cells
+    return rows
+
+
+def test_the_readme_lists_every_kept_run_with_its_own_numbers():
+    import json
+
+    listed = _listed_runs()
+    assert sorted(listed) == sorted(f"{p.parent.name}/{p.name}" for p in RUNS)
+    for name, (_, _, wall, tracking) in listed.items():
+        timing = json.loads((DATA / name / "timing.json").read_text())
+        track = json.loads((DATA / name / "before_after.json").read_text())["tracking_steps"]
+        assert wall == f"{timing['wall_s']:,.0f}", name
+        assert tracking == f"{track['start']['mean']:.1f} -> {track['trained']['mean']:.1f}", name
