@@ -127,7 +127,7 @@ def run(cfg: DictConfig, out: Path) -> dict:
                 x = torch.nn.functional.conv1d(x[:, None], kernel)[:, 0]
             cis = [t_ci(x[:, e]) for e in range(x.shape[1])]
             ep = torch.arange(x.shape[1]) + smooth if x.shape[1] < n_ep else torch.arange(1, n_ep + 1)
-            ax.plot(ep, [c["mean"] for c in cis], label=f"{algo} ({x.shape[0]} seeds)")
+            ax.plot(ep, [c["mean"] for c in cis], label=f"{algo} ({x.shape[0]} seed{'' if x.shape[0] == 1 else 's'})")
             lo, hi = [c["ci_low"] for c in cis], [c["ci_high"] for c in cis]
             if key == "collision":  # a rate: the t-interval is clipped to [0, 1]
                 lo, hi = [max(0.0, v) for v in lo], [min(1.0, v) for v in hi]
