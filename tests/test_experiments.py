@@ -202,7 +202,7 @@ def test_alpha_sweep_takes_only_its_algorithms_checkpoints(tmp_path):
     found = checkpoints(cfg, tmp_path)  # a folder with both files: its checkpoint.pt
     assert [(a, s) for a, s, _ in found] == [(0.015, 0), (0.9, 2)]
     (d / "checkpoint.pt").unlink()
-    assert [(a, s, p.rsplit('/', 1)[-1]) for a, s, p in checkpoints(cfg, tmp_path)][1] == (0.03, 2, "policy.pt")
+    assert [(a, s, p.rsplit("/", 1)[-1]) for a, s, p in checkpoints(cfg, tmp_path)][1] == (0.03, 2, "policy.pt")
     cfg.algo = "kan_ddpg"
     with pytest.raises(ValueError, match="algo='kan_ddpg'"):
         checkpoints(cfg, tmp_path)
