@@ -8,12 +8,12 @@ figure scripts read it like the full file; ``resume=`` and ``diagnose`` refuse i
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Any
 
 from uav_torchrl.algos import load_checkpoint
 from uav_torchrl.algos.checkpoint import policy_only
+from uav_torchrl.cli import key_value_args
 from uav_torchrl.files import atomic_torch_save
 
 USAGE = "python -m uav_torchrl.export_policy checkpoint=SRC out=DST"
@@ -34,11 +34,7 @@ def export_policy(checkpoint: str | Path, out: str | Path) -> dict[str, Any]:
 
 def main(argv: list[str] | None = None) -> None:
     """Command-line entry point (see the module docstring)."""
-    tokens = sys.argv[1:] if argv is None else argv
-    args = dict(x.split("=", 1) for x in tokens if "=" in x)
-    unknown = (set(args) - {"checkpoint", "out"}) | {x for x in tokens if "=" not in x}
-    if unknown or set(args) != {"checkpoint", "out"}:
-        raise SystemExit(f"usage: {USAGE} (got {tokens})")
+    args = key_value_args(argv, ("checkpoint", "out"), usage=USAGE)
     try:
         slim = export_policy(args["checkpoint"], args["out"])
     except ValueError as err:

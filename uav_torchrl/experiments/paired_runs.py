@@ -14,12 +14,12 @@ from __future__ import annotations
 import csv
 import json
 import math
-import sys
 from pathlib import Path
 from typing import Any
 
 import torch
 
+from uav_torchrl.cli import key_value_args
 from uav_torchrl.files import atomic_write, strict_json
 from uav_torchrl.stats import mean_ci, t_ci
 
@@ -94,12 +94,8 @@ def table(result: dict[str, Any]) -> str:
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     """Command-line entry point (see the module docstring)."""
-    tokens = sys.argv[1:] if argv is None else argv
-    args = dict(x.split("=", 1) for x in tokens if "=" in x)
-    unknown = (set(args) - {"a", "b", "out"}) | {x for x in tokens if "=" not in x}
-    if unknown or not {"a", "b"} <= set(args):
-        usage = "python -m uav_torchrl.experiments.paired_runs a=DIR,.. b=DIR,.. [out=FILE]"
-        raise SystemExit(f"usage: {usage} (got {tokens})")
+    usage = "python -m uav_torchrl.experiments.paired_runs a=DIR,.. b=DIR,.. [out=FILE]"
+    args = key_value_args(argv, ("a", "b"), ("out",), usage)
     result = compare([Path(p) for p in args["a"].split(",")], [Path(p) for p in args["b"].split(",")])
     if "out" in args:
         atomic_write(Path(args["out"]), json.dumps(strict_json(result), indent=2, allow_nan=False))
