@@ -1,9 +1,9 @@
 """A training checkpoint reduced to its trained agent: ``python -m uav_torchrl.export_policy checkpoint=SRC out=DST``.
 
 The export keeps the actor (and its weight average), the GP predictor, the run's config and logs, and drops what
-only resuming needs (replay buffers, optimisers, critic and target networks, noise and RNG states): ~1 MB instead
-of ~10-30 MB, small enough to keep beside a figure's data (``docs/data/``). ``evaluate``, ``explain`` and the
-figure scripts read it like the full file; ``resume=`` and ``diagnose`` refuse it by name.
+only resuming needs (replay buffers, optimisers, critic and target networks, noise and RNG states): ~0.8 MB instead
+of ~40 MB after 100 episodes, small enough to keep beside a figure's data (``docs/data/``). ``evaluate``,
+``explain`` and the figure scripts read it like the full file; ``resume=`` and ``diagnose`` refuse it by name.
 """
 
 from __future__ import annotations

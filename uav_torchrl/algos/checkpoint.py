@@ -65,8 +65,8 @@ POLICY_KEYS = ("format", "algo", "config", "rows", "evals", "frames", "updates",
 
 
 def policy_only(state: Mapping[str, Any]) -> dict[str, Any]:
-    """A training checkpoint reduced to its agent (~1 MB instead of ~10-30 MB): evaluate, explain and the figure
-    scripts read it like the full file; resuming or reading the critic refuses it by name."""
+    """A training checkpoint reduced to its agent (~0.8 MB instead of ~40 MB after 100 episodes): evaluate, explain
+    and the figure scripts read it like the full file; resuming or reading the critic refuses it by name."""
     slim = {**{k: state.get(k) for k in POLICY_KEYS}, "policy_only": True}
     if isinstance(slim["predictor"], Mapping):  # a state written before session 37 holds the GP's N x N factor
         slim["predictor"] = {k: v for k, v in slim["predictor"].items() if k != "chol"}
