@@ -493,3 +493,12 @@ def test_dead_unit_share_of_a_leaky_critic_counts_units_below_zero_everywhere():
     x = torch.tensor([-2.0], requires_grad=True)
     leaky(x).sum().backward()
     assert float(x.grad) == pytest.approx(0.01)
+
+
+@pytest.mark.parametrize("argv", [["somedir"], ["study_dir=x", "extra=1"], []])
+def test_learning_study_main_usage(argv):
+    """A bare word (a forgotten ``study_dir=``), an unknown key or no key gets the usage line, not a ValueError."""
+    from uav_torchrl.experiments.learning_study import main
+
+    with pytest.raises(SystemExit, match="usage: python -m uav_torchrl.experiments.learning_study"):
+        main(argv)

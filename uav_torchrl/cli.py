@@ -1,4 +1,4 @@
-"""``key=value`` arguments of the small entry points that do not go through Hydra (export_policy, paired_runs)."""
+"""``key=value`` arguments of the entry points outside Hydra (export_policy, paired_runs, learning_study)."""
 
 from __future__ import annotations
 

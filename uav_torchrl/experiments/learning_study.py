@@ -113,12 +113,10 @@ def study(study_dir: Path) -> list[dict[str, Any]]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    import sys
+    """Print the study table of ``study_dir=DIR``; a usage line on any other argument."""
+    from uav_torchrl.cli import key_value_args
 
-    args = dict(a.split("=", 1) for a in (sys.argv[1:] if argv is None else argv))
-    unknown = set(args) - {"study_dir"}
-    if unknown or "study_dir" not in args:
-        raise SystemExit(f"usage: python -m uav_torchrl.experiments.learning_study study_dir=DIR (got {sorted(args)})")
+    args = key_value_args(argv, ["study_dir"], usage="python -m uav_torchrl.experiments.learning_study study_dir=DIR")
     rows = study(Path(args["study_dir"]))
     print("shared overrides: " + " ".join(rows[0]["shared_overrides"]))
     print(table(rows))
