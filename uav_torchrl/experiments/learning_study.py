@@ -18,6 +18,7 @@ from typing import Any
 import torch
 import yaml
 
+from uav_torchrl.cli import key_value_args
 from uav_torchrl.files import atomic_write, strict_json
 from uav_torchrl.stats import t_ci
 
@@ -114,8 +115,6 @@ def study(study_dir: Path) -> list[dict[str, Any]]:
 
 def main(argv: list[str] | None = None) -> None:
     """Print the study table of ``study_dir=DIR``; a usage line on any other argument."""
-    from uav_torchrl.cli import key_value_args
-
     args = key_value_args(argv, ["study_dir"], usage="python -m uav_torchrl.experiments.learning_study study_dir=DIR")
     rows = study(Path(args["study_dir"]))
     print("shared overrides: " + " ".join(rows[0]["shared_overrides"]))
