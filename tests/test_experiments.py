@@ -183,14 +183,14 @@ def test_training_curves_from_sweep_folders_match_a_hand_computation(tmp_path):
 
 
 def test_alpha_sweep_takes_only_its_algorithms_checkpoints(tmp_path):
-    """Fig 7 reads alpha and seed from each sweep run and skips runs of another algorithm."""
+    """Fig 7 reads alpha and seed from each sweep run and skips runs of another algorithm or another seed."""
     from omegaconf import OmegaConf
 
     from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT
     from uav_torchrl.experiments.fig7_alpha import checkpoints
 
     runs = [("kbddpg", 0.015, 0, "checkpoint.pt"), ("ddpg", 0.015, 0, "checkpoint.pt")]
-    runs.append(("kbddpg", 0.03, 2, "policy.pt"))
+    runs += [("kbddpg", 0.015, 3, "policy.pt"), ("kbddpg", 0.03, 2, "policy.pt")]  # seed 3: not the profile's
     for i, (algo, alpha, seed, name) in enumerate(runs):  # policy.pt: an export_policy file (docs/data/)
         d = tmp_path / "sweep" / str(i)
         d.mkdir(parents=True)
@@ -198,13 +198,18 @@ def test_alpha_sweep_takes_only_its_algorithms_checkpoints(tmp_path):
         torch.save(state, d / name)
         (d / "resolved_config.yaml").write_text(f"seed: {seed}\n")
     torch.save({"format": CHECKPOINT_FORMAT, "algo": "kbddpg", "config": {"env": {"alpha": 0.9}}}, d / "checkpoint.pt")
-    cfg = OmegaConf.create({"sweep_dir": str(tmp_path / "sweep"), "algo": "kbddpg"})
+    profiles = {"full": {"seeds": [0, 1, 2]}}
+    cfg = {"sweep_dir": str(tmp_path / "sweep"), "algo": "kbddpg", "profile": "full", "profiles": profiles}
+    cfg = OmegaConf.create(cfg)
     found = checkpoints(cfg, tmp_path)  # a folder with both files: its checkpoint.pt
     assert [(a, s) for a, s, _ in found] == [(0.015, 0), (0.9, 2)]
     (d / "checkpoint.pt").unlink()
     assert [(a, s, p.rsplit("/", 1)[-1]) for a, s, p in checkpoints(cfg, tmp_path)][1] == (0.03, 2, "policy.pt")
     cfg.algo = "kan_ddpg"
     with pytest.raises(ValueError, match="algo='kan_ddpg'"):
+        checkpoints(cfg, tmp_path)
+    cfg.algo, cfg.profiles.full.seeds = "kbddpg", [5]
+    with pytest.raises(ValueError, match=r"seeds \[5\]"):
         checkpoints(cfg, tmp_path)
 
 

@@ -47,11 +47,14 @@ PAPER_PEAK = 0.015
 def checkpoints(cfg: DictConfig, out: Path) -> list[tuple[float, int, str]]:
     """(alpha, seed, checkpoint path) of every trained agent: from ``sweep_dir`` or trained here.
 
-    Sweep runs of another algorithm than ``algo`` are skipped, so a mixed training sweep (the KbDDPG
-    runs of the Figure 11/12 sweep train at the default alpha) can add its runs to this figure. A run folder
-    without ``checkpoint.pt`` may hold its ``uav_torchrl.export_policy`` export as ``policy.pt`` (``docs/data/``)."""
+    Sweep runs of another algorithm than ``algo``, or of a seed outside the profile's ``seeds``, are skipped, so a
+    mixed training sweep (the KbDDPG runs of the Figure 11/12 sweep train at the default alpha, with more seeds)
+    can add its runs to this figure and every alpha keeps the same seeds. A run folder without ``checkpoint.pt``
+    may hold its ``uav_torchrl.export_policy`` export as ``policy.pt`` (``docs/data/``)."""
     sweeps = sweep_dirs(cfg)
+    prof = profile(cfg)
     if sweeps:
+        seeds = {int(s) for s in prof.seeds}
         found = []
         for d in sweeps:
             runs = sorted({p.parent for name in ("checkpoint.pt", "policy.pt") for p in d.glob(f"*/{name}")})
@@ -61,11 +64,15 @@ def checkpoints(cfg: DictConfig, out: Path) -> list[tuple[float, int, str]]:
                 if state["algo"] != str(cfg.algo):
                     continue
                 seed = int(OmegaConf.load(ckpt.parent / "resolved_config.yaml").seed)
+                if seed not in seeds:
+                    continue
                 found.append((float(state["config"]["env"]["alpha"]), seed, str(ckpt)))
         if not found:
-            raise ValueError(f"sweep_dir={cfg.sweep_dir!r}: no checkpoint.pt or policy.pt of algo={cfg.algo!r} found")
+            raise ValueError(
+                f"sweep_dir={cfg.sweep_dir!r}: no checkpoint.pt or policy.pt of algo={cfg.algo!r} with a seed in "
+                f"profile {cfg.profile!r}'s seeds {sorted(seeds)} found"
+            )
         return found
-    prof = profile(cfg)
     overrides = OmegaConf.to_container(prof.get("overrides", {}), resolve=True)
     found = []
     for alpha in prof.alphas:
@@ -88,8 +95,10 @@ def paired_by_world(per_alpha: dict[float, list[torch.Tensor]], ref: float) -> d
 def run(cfg: DictConfig, out: Path) -> dict:
     prof = profile(cfg)
     per_alpha: dict[float, list[torch.Tensor]] = {}
+    seeds_of: dict[float, list[int]] = {}
     rows = []
     for alpha, seed, ckpt in checkpoints(cfg, out):
+        seeds_of.setdefault(alpha, []).append(seed)
         env_config = EnvConfig.from_any(cfg.env, alpha=alpha)
         _, data = evaluate_policy(
             "checkpoint", env_config, int(prof.episodes), suite_seed=int(cfg.suite_seed), checkpoint=ckpt
@@ -100,6 +109,8 @@ def run(cfg: DictConfig, out: Path) -> dict:
     alphas = sorted(per_alpha)
     cov = {a: torch.cat(per_alpha[a]) for a in alphas}
     stats = {a: {**mean_ci(cov[a]), "median": float(cov[a].median()), "std": float(cov[a].std())} for a in alphas}
+    for a in alphas:  # which training seeds each box holds (a partial sweep shows here)
+        stats[a]["seeds"] = sorted(seeds_of[a])
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.boxplot([cov[a].numpy() for a in alphas], positions=range(len(alphas)))
