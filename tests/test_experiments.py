@@ -229,6 +229,22 @@ def test_fig7_paired_by_world_matches_a_hand_computation():
     assert paired[0.015]["mean"] == 0.0 and paired[0.03]["n"] == 2
 
 
+def test_fig7_verdict_needs_both_ends_below_the_peak_paired_by_world():
+    """A median peak at 0.015 is a match only if 0.005 and 0.03 lie below it paired by world (interval under 0)."""
+    from uav_torchrl.experiments.fig7_alpha import shape_verdict
+
+    alphas = [0.005, 0.01, 0.015, 0.02, 0.03]
+
+    def paired(low_end: float, high_end: float) -> dict:
+        return {0.005: {"ci_high": low_end}, 0.01: {"ci_high": 0.1}, 0.03: {"ci_high": high_end}}
+
+    assert shape_verdict(alphas, 0.015, paired(-0.01, -0.002)) == "match"
+    assert shape_verdict(alphas, 0.015, paired(-0.01, 0.004)).startswith("partial (both ends")  # flat at one end
+    assert shape_verdict(alphas, 0.015, None).startswith("partial (both ends")  # no paired reference
+    assert shape_verdict(alphas, 0.01, paired(-0.01, -0.01)) == "partial"  # another inner peak
+    assert shape_verdict(alphas, 0.03, paired(-0.01, -0.01)) == "miss"
+
+
 def test_fig12_start_verdict_counts_a_collision_tie_by_tracking():
     """Inside the safety filter every agent collides ~never: a tie goes to the longer tracking, a loss stays one."""
     from uav_torchrl.experiments.fig11_12_training import better_start

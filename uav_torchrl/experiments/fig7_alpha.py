@@ -122,17 +122,31 @@ def run(cfg: DictConfig, out: Path) -> dict:
     fig.tight_layout()
     save_figure(fig, out / "figure7.png")
     peak = max(alphas, key=lambda a: stats[a]["median"])
-    inner = 0 < alphas.index(peak) < len(alphas) - 1
-    verdict = (
-        f"{'match' if abs(peak - PAPER_PEAK) < 1e-9 else ('partial' if inner else 'miss')}: median coverage peaks at "
-        f"alpha={peak:g} (paper: {PAPER_PEAK:g}); medians "
-        + ", ".join(f"{a:g}: {stats[a]['median']:.3f}" for a in alphas)
-    )
     results = {f"{a:g}": s for a, s in stats.items()} | {"peak_alpha": peak}
+    paired = None
     if PAPER_PEAK in per_alpha:  # the paper's peak as the reference of the paired differences
         paired = paired_by_world(per_alpha, PAPER_PEAK)
         results[f"paired_minus_{PAPER_PEAK:g}"] = {f"{a:g}": d for a, d in paired.items() if a != PAPER_PEAK}
+    verdict = (
+        f"{shape_verdict(alphas, peak, paired)}: median coverage peaks at alpha={peak:g} (paper: {PAPER_PEAK:g}); "
+        "medians " + ", ".join(f"{a:g}: {stats[a]['median']:.3f}" for a in alphas)
+    )
     return write_summary(out, NAME, cfg, ["figure7.png"], ["coverage.csv"], results, PAPER, verdict)
+
+
+def shape_verdict(alphas: list[float], peak: float, paired: dict[float, dict[str, float]] | None) -> str:
+    """The paper's shape is a peak at 0.015 with lower coverage on both sides: ``match`` needs the median's peak
+    there and both end alphas below it paired by world (interval under 0); a peak at an inner alpha without that
+    separation is ``partial`` (saying why), a peak at an end alpha ``miss``."""
+    inner = 0 < alphas.index(peak) < len(alphas) - 1
+    if not inner:
+        return "miss"
+    if abs(peak - PAPER_PEAK) > 1e-9:
+        return "partial"
+    ends = [alphas[0], alphas[-1]]
+    if paired is not None and all(paired[a]["ci_high"] < 0 for a in ends):
+        return "match"
+    return f"partial (both ends not below {PAPER_PEAK:g} paired by world: the curve is not separated from flat)"
 
 
 main = experiment_main("experiments/fig7_alpha", run)
