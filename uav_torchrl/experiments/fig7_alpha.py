@@ -95,10 +95,9 @@ def paired_by_world(per_alpha: dict[float, list[torch.Tensor]], ref: float) -> d
 def run(cfg: DictConfig, out: Path) -> dict:
     prof = profile(cfg)
     per_alpha: dict[float, list[torch.Tensor]] = {}
-    seeds_of: dict[float, list[int]] = {}
     rows = []
-    for alpha, seed, ckpt in checkpoints(cfg, out):
-        seeds_of.setdefault(alpha, []).append(seed)
+    found = checkpoints(cfg, out)
+    for alpha, seed, ckpt in found:
         env_config = EnvConfig.from_any(cfg.env, alpha=alpha)
         _, data = evaluate_policy(
             "checkpoint", env_config, int(prof.episodes), suite_seed=int(cfg.suite_seed), checkpoint=ckpt
@@ -110,7 +109,7 @@ def run(cfg: DictConfig, out: Path) -> dict:
     cov = {a: torch.cat(per_alpha[a]) for a in alphas}
     stats = {a: {**mean_ci(cov[a]), "median": float(cov[a].median()), "std": float(cov[a].std())} for a in alphas}
     for a in alphas:  # which training seeds each box holds (a partial sweep shows here)
-        stats[a]["seeds"] = sorted(seeds_of[a])
+        stats[a]["seeds"] = sorted(seed for alpha, seed, _ in found if alpha == a)
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.boxplot([cov[a].numpy() for a in alphas], positions=range(len(alphas)))
