@@ -205,6 +205,12 @@ def test_alpha_sweep_takes_only_its_algorithms_checkpoints(tmp_path):
     assert [(a, s) for a, s, _ in found] == [(0.015, 0), (0.9, 2)]
     (d / "checkpoint.pt").unlink()
     assert [(a, s, p.rsplit("/", 1)[-1]) for a, s, p in checkpoints(cfg, tmp_path)][1] == (0.03, 2, "policy.pt")
+    # the same (alpha, seed) in a second folder (e.g. an alpha-0.015 run landed twice): refused, naming both
+    shutil.copytree(tmp_path / "sweep" / "0", tmp_path / "again" / "0")
+    cfg.sweep_dir = [str(tmp_path / "sweep"), str(tmp_path / "again")]
+    with pytest.raises(ValueError, match=r"sweep/0 and .*again/0 are both kbddpg alpha 0.015 seed 0"):
+        checkpoints(cfg, tmp_path)
+    cfg.sweep_dir = str(tmp_path / "sweep")
     cfg.algo = "kan_ddpg"
     with pytest.raises(ValueError, match="algo='kan_ddpg'"):
         checkpoints(cfg, tmp_path)

@@ -50,12 +50,14 @@ def checkpoints(cfg: DictConfig, out: Path) -> list[tuple[float, int, str]]:
     Sweep runs of another algorithm than ``algo``, or of a seed outside the profile's ``seeds``, are skipped, so a
     mixed training sweep (the KbDDPG runs of the Figure 11/12 sweep train at the default alpha, with more seeds)
     can add its runs to this figure and every alpha keeps the same seeds. A run folder without ``checkpoint.pt``
-    may hold its ``uav_torchrl.export_policy`` export as ``policy.pt`` (``docs/data/``)."""
+    may hold its ``uav_torchrl.export_policy`` export as ``policy.pt`` (``docs/data/``). Two runs of the same
+    (alpha, seed), e.g. an alpha-0.015 run in two sweep folders, are refused: the box would count it twice."""
     sweeps = sweep_dirs(cfg)
     prof = profile(cfg)
     if sweeps:
         seeds = {int(s) for s in prof.seeds}
         found = []
+        where: dict[tuple[float, int], Path] = {}
         for d in sweeps:
             runs = sorted({p.parent for name in ("checkpoint.pt", "policy.pt") for p in d.glob(f"*/{name}")})
             for run in runs:
@@ -66,7 +68,14 @@ def checkpoints(cfg: DictConfig, out: Path) -> list[tuple[float, int, str]]:
                 seed = int(OmegaConf.load(ckpt.parent / "resolved_config.yaml").seed)
                 if seed not in seeds:
                     continue
-                found.append((float(state["config"]["env"]["alpha"]), seed, str(ckpt)))
+                alpha = float(state["config"]["env"]["alpha"])
+                if (alpha, seed) in where:
+                    raise ValueError(
+                        f"sweep_dir: {where[alpha, seed]} and {run} are both {cfg.algo} alpha {alpha:g} seed {seed}; "
+                        "pass folders holding one run per (alpha, seed)"
+                    )
+                where[alpha, seed] = run
+                found.append((alpha, seed, str(ckpt)))
         if not found:
             raise ValueError(
                 f"sweep_dir={cfg.sweep_dir!r}: no checkpoint.pt or policy.pt of algo={cfg.algo!r} with a seed in "
