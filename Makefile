@@ -19,9 +19,9 @@ run: setup
 rollout: setup
 	$(BIN)/python -m uav_torchrl.rollout $(ARGS)
 
-# One pytest worker per core (pytest-xdist; tests/conftest.py gives each one torch thread); tests that share
-# an expensive module fixture carry @pytest.mark.xdist_group so that one worker runs it once.
-PYTEST := $(BIN)/python -m pytest -q -n auto --dist loadgroup
+# One pytest worker per core (pytest-xdist; tests/conftest.py gives each one torch thread). No --dist loadgroup:
+# with pytest 9.2 it does not keep a group on one worker, so an expensive set-up shared by tests lives in one test.
+PYTEST := $(BIN)/python -m pytest -q -n auto
 
 test: setup
 	$(BIN)/python -m ruff check .

@@ -27,21 +27,22 @@ QUICK = {  # module -> experiment folder (each run writes <root>/<folder>/quick/
 }
 
 
-@pytest.fixture(scope="module")
-def quick_root(tmp_path_factory):
-    """Every experiment's quick profile, run once for the tests of this module."""
-    root = tmp_path_factory.mktemp("experiments")
+def _run_quick_profiles(root):
+    """Every experiment's quick profile, each in <root>/<folder>/quick/run/."""
     for module, folder in QUICK.items():
         run_dir = root / folder / "quick" / "run"
         run_dir.mkdir(parents=True)
         out = run_module(module, "profile=quick", cwd=run_dir)
         assert out.returncode == 0, f"{module}: {out.stderr[-3000:]}"
-    return root
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("quick_profiles")  # one worker runs the module fixture once (make test: --dist loadgroup)
-def test_every_quick_profile_writes_figures_data_and_summary(quick_root):
+def test_every_quick_profile_writes_its_outputs_and_the_report_renders_them(tmp_path):
+    """One test, not two sharing a module fixture: pytest-xdist 3.8's ``loadgroup`` does not keep a group on one
+    worker under pytest 9.2 (it rewrites ``item._nodeid``, which pytest 9.2 no longer reads), so two tests ran the
+    ~3 min of quick experiments once each."""
+    quick_root = tmp_path / "experiments"
+    _run_quick_profiles(quick_root)
     assert {e[0] for e in EXPERIMENTS} == set(QUICK.values())
     for folder in QUICK.values():
         run_dir = quick_root / folder / "quick" / "run"
@@ -51,10 +52,6 @@ def test_every_quick_profile_writes_figures_data_and_summary(quick_root):
         for f in summary["figures"] + summary["data"]:
             assert (run_dir / f).stat().st_size > 0, f
 
-
-@pytest.mark.slow
-@pytest.mark.xdist_group("quick_profiles")
-def test_report_renders_every_experiment_and_refuses_missing_inputs(quick_root, tmp_path):
     report = build_report(quick_root, tmp_path / "report", ["full", "quick"])
     text = report.read_text()
     for folder, title, _ in EXPERIMENTS:
@@ -65,13 +62,10 @@ def test_report_renders_every_experiment_and_refuses_missing_inputs(quick_root, 
     # remove one figure: the strict report is refused (naming it) and the old report is left as it was
     figure = quick_root / "fig9_targets" / "quick" / "run" / "figure9.png"
     shutil.move(figure, tmp_path / "away.png")
-    try:
-        with pytest.raises(ValueError, match=r"fig9_targets: .*figure9.png"):
-            build_report(quick_root, tmp_path / "report", ["full", "quick"])
-        assert report.read_text() == text
-        loose = build_report(quick_root, tmp_path / "loose", ["full", "quick"], strict=False).read_text()
-    finally:
-        shutil.move(tmp_path / "away.png", figure)
+    with pytest.raises(ValueError, match=r"fig9_targets: .*figure9.png"):
+        build_report(quick_root, tmp_path / "report", ["full", "quick"])
+    assert report.read_text() == text
+    loose = build_report(quick_root, tmp_path / "loose", ["full", "quick"], strict=False).read_text()
     assert "## Figure 9\n\nNot rendered: missing input(s)" in loose
     assert not (tmp_path / "loose" / "fig9_targets_figure9.png").exists()
     assert "![Figure 6" in loose  # the complete ones still are
