@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 
 import pytest
@@ -13,7 +14,7 @@ from conftest import run_module
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uav_torchrl.experiments.report import EXPERIMENTS, build_report
+from uav_torchrl.experiments.report import EXPERIMENTS, build_report, latest
 from uav_torchrl.stats import t_ci
 
 QUICK = {  # module -> experiment folder (each run writes <root>/<folder>/quick/run/)
@@ -69,6 +70,19 @@ def test_every_quick_profile_writes_its_outputs_and_the_report_renders_them(tmp_
     assert "## Figure 9\n\nNot rendered: missing input(s)" in loose
     assert not (tmp_path / "loose" / "fig9_targets_figure9.png").exists()
     assert "![Figure 6" in loose  # the complete ones still are
+
+
+def test_report_takes_the_run_written_last_not_the_last_name(tmp_path):
+    """A hand-named run folder (``s38``) sorts after every dated one by name; the report takes the newest summary."""
+    runs = tmp_path / "fig6_density" / "full"
+    for i, folder in enumerate(["s38", "2026-12-24_06-00-00", "2026-12-24_07-00-00"]):
+        (runs / folder).mkdir(parents=True)
+        (runs / folder / "summary.json").write_text("{}")
+        os.utime(runs / folder / "summary.json", (1_000_000 + i, 1_000_000 + i))
+    assert latest(tmp_path, "fig6_density", ["full"]) == runs / "2026-12-24_07-00-00"
+    os.utime(runs / "s38" / "summary.json", (2_000_000, 2_000_000))  # rewritten since: now the newest
+    assert latest(tmp_path, "fig6_density", ["full"]) == runs / "s38"
+    assert latest(tmp_path, "fig6_density", ["quick"]) is None
 
 
 def test_report_with_no_results_is_refused(tmp_path):

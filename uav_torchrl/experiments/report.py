@@ -42,11 +42,12 @@ class Found:
 
 
 def latest(root: Path, name: str, prefer: list[str]) -> Path | None:
-    """Newest run folder of ``name`` holding a summary, for the first profile in ``prefer`` that has one."""
+    """Newest run folder of ``name`` holding a summary, for the first profile in ``prefer`` that has one: the one
+    whose summary was written last (ties: the later folder name), so a hand-named folder does not beat a dated run."""
     for prof in prefer:
-        runs = sorted(p.parent for p in (root / name / prof).glob(f"*/{SUMMARY}"))
-        if runs:
-            return runs[-1]
+        summaries = sorted((root / name / prof).glob(f"*/{SUMMARY}"), key=lambda p: (p.stat().st_mtime, p.parent.name))
+        if summaries:
+            return summaries[-1].parent
     return None
 
 
