@@ -7,6 +7,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import pytest
+import torch
 from omegaconf import OmegaConf
 
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
@@ -447,3 +448,26 @@ def test_sweep_learned_tracking_preset_is_sweep_relocalise_with_the_search_gate(
     assert OmegaConf.to_container(preset) == OmegaConf.to_container(arm)
     held = _compose("train", ["+preset=sweep_relocalise"])
     assert preset.algo.correction_gate == "search" != held.algo.correction_gate
+
+
+def test_tracking_reward_preset_is_the_default_arm_with_only_the_tracking_and_collision_terms():
+    """+preset=tracking_reward (session 44) is the arm trained in docs/learning.md as `env.k1=0 env.k3=0 env.k5=0` on
+    +preset=sweep_learned_tracking, and nothing else; its reward terms are then tracking and collision only."""
+    from uav_torchrl.envs.search_track_env import REWARD_TERMS
+    from uav_torchrl.train import validate
+
+    preset = _compose("train", ["+preset=tracking_reward"])
+    validate(preset)
+    arm = _compose("train", ["+preset=sweep_learned_tracking", "env.k1=0.0", "env.k3=0.0", "env.k5=0.0"])
+    assert OmegaConf.to_container(preset) == OmegaConf.to_container(arm)
+    base = _compose("train", ["+preset=sweep_learned_tracking"])
+    assert (base.env.k1, base.env.k3, base.env.k5) == (200.0, 25.0, 5.0)
+    env = UAVSearchTrackEnv(preset.env, num_envs=8, seed=3)  # stepped: the reward is k2 x visible - k4 x collision
+    torch.manual_seed(0)  # rand_action draws from the global generator
+    nxt = env.rollout(150, break_when_any_done=False)["next"]  # random turn rates, finished worlds reset
+    want = 5.0 * nxt["target_visible"].float() - 200.0 * nxt["terminated"].float()
+    assert torch.allclose(nxt["reward"], want)
+    for k in REWARD_TERMS:
+        assert k in ("tracking", "collision") or float(nxt["reward_terms", k].abs().sum()) == 0.0
+    seen, lost = nxt["target_visible"].sum(), nxt["target_unseen_steps"].eq(1).sum()
+    assert seen > 0 and lost > 0  # the rollout saw the target and lost it, so both zeroed terms would have paid
