@@ -21,7 +21,7 @@ def test_yaml_matches_dataclass_defaults():
 
 
 S18_ENV = {"density_patch": 5, "obstacle_bearing_power": 2.0}  # the session-18 default's env keys over the paper's
-S36_ENV = {  # the default's (session 36) over those
+S36_ENV = {  # the session-36 default's over those
     "k5": 5.0,
     "coverage_patch": True,
     "shield_horizon": 2,
@@ -29,28 +29,33 @@ S36_ENV = {  # the default's (session 36) over those
     "sweep_regions": 1,
     "planner_regions": 2,
 }
+S45_ENV = {"k1": 0.0, "k3": 0.0, "k5": 0.0}  # the default's (session 45) over those: tracking and collision only
 
 
 def test_default_env_and_predictor_are_the_paper_s_plus_the_study_keys():
-    """conf/env/session18.yaml = env=paper + the density patch and the weighted bearing, conf/env/default.yaml (session
-    36) = that + the coverage reward and flags, the filter and the one-region sweep cue; conf/predict/session18.yaml =
-    predict=paper + the constant-velocity fallback, default = that + the spiral; as Hydra composes them and as the
-    experiments load them."""
+    """conf/env/session18.yaml = env=paper + the density patch and the weighted bearing, conf/env/session36.yaml = that
+    + the coverage reward and flags, the filter and the one-region sweep cue, conf/env/default.yaml (session 45) = that
+    with the search, loss and coverage weights 0; conf/predict/session18.yaml = predict=paper + the constant-velocity
+    fallback, default = that + the spiral; as Hydra composes them and as the experiments load them."""
     from uav_torchrl.experiments.common import group_config
 
     default, paper = _compose("train"), _compose("train", ["env=paper", "predict=paper"])
     s18 = _compose("train", ["env=session18", "predict=session18"])
-    env, env_paper, env_18 = (OmegaConf.to_container(c.env) for c in (default, paper, s18))
+    s36 = _compose("train", ["env=session36"])
+    env, env_paper, env_18, env_36 = (OmegaConf.to_container(c.env) for c in (default, paper, s18, s36))
     assert env_paper == dataclasses.asdict(EnvConfig())
     assert {k: v for k, v in env_18.items() if env_paper[k] != v} == S18_ENV
-    assert {k: v for k, v in env.items() if env_paper[k] != v} == S18_ENV | S36_ENV
+    assert {k: v for k, v in env_36.items() if env_paper[k] != v} == S18_ENV | S36_ENV
+    assert {k: v for k, v in env.items() if env_36[k] != v} == S45_ENV
+    beyond = {k: v for k, v in (S18_ENV | S36_ENV | S45_ENV).items() if env_paper[k] != v}  # k5 is the paper's 0 again
+    assert {k: v for k, v in env.items() if env_paper[k] != v} == beyond and "k5" not in beyond
     pred, pred_paper, pred_18 = (OmegaConf.to_container(c.predict) for c in (default, paper, s18))
     assert {k: v for k, v in pred_18.items() if pred_paper[k] != v} == {"fallback_steps": 20}
     spiral = {"relocalise_steps": 150, "relocalise_spacing": 15.0}
     assert {k: v for k, v in pred.items() if pred_paper[k] != v} == {"fallback_steps": 20} | spiral
     assert pred_paper["fallback_steps"] == 0
     groups = [("env", "default", env), ("env", "paper", env_paper), ("env", "session18", env_18)]
-    groups += [("predict", "default", pred), ("predict", "session18", pred_18)]
+    groups += [("env", "session36", env_36), ("predict", "default", pred), ("predict", "session18", pred_18)]
     for group, name, composed in groups:
         assert OmegaConf.to_container(group_config(group, name)) == composed
 
@@ -299,16 +304,16 @@ def test_the_session18_default_keeps_a_baseline_named_on_the_command_line(algo):
     assert cfg.algo.name == algo and cfg.env.k5 == 0.0
 
 
-def test_the_default_is_the_sweep_learned_tracking_arm():
-    """The default since session 36 composes exactly to +preset=sweep_learned_tracking (5 seeds in docs/learning.md),
-    and differs from the session-18 default by the study's keys only."""
+def test_the_session36_default_is_the_sweep_learned_tracking_arm():
+    """The default of sessions 36-44 (`+preset=sweep_learned_tracking`, 5 seeds in docs/learning.md) trains in
+    env=session36 and differs from the session-18 default by the study's keys only."""
     from uav_torchrl.train import validate
 
-    default, arm = _compose("train"), _compose("train", ["+preset=sweep_learned_tracking"])
-    validate(default)
-    assert OmegaConf.to_container(default) == OmegaConf.to_container(arm)
+    arm = _compose("train", ["+preset=sweep_learned_tracking"])
+    validate(arm)
+    assert OmegaConf.to_container(arm.env) == OmegaConf.to_container(_compose("train", ["env=session36"]).env)
     old = OmegaConf.to_container(_compose("train", ["+preset=session18_default"]))
-    new = OmegaConf.to_container(default)
+    new = OmegaConf.to_container(arm)
     changed = {f"{g}.{k}": v for g in new if isinstance(new[g], dict) for k, v in new[g].items() if old[g][k] != v}
     prior = "phi_g - 10*phi_o*target_visible*(1 - sqrt(rho_o)) + 2*phi_s"
     assert changed == {f"env.{k}": v for k, v in S36_ENV.items()} | {
@@ -318,6 +323,23 @@ def test_the_default_is_the_sweep_learned_tracking_arm():
         "algo.prior": prior,
         "algo.correction_gate": "search",
     }
+    assert {k: v for k, v in new.items() if not isinstance(v, dict)} == {
+        k: v for k, v in old.items() if not isinstance(v, dict)
+    }
+
+
+def test_the_default_is_the_tracking_reward_arm():
+    """The default since session 45 composes exactly to +preset=tracking_reward (5 seeds in docs/learning.md): the
+    session-36 default with the search, loss and coverage weights 0, and nothing else."""
+    from uav_torchrl.train import validate
+
+    default = _compose("train")
+    validate(default)
+    assert OmegaConf.to_container(default) == OmegaConf.to_container(_compose("train", ["+preset=tracking_reward"]))
+    old = OmegaConf.to_container(_compose("train", ["+preset=sweep_learned_tracking"]))
+    new = OmegaConf.to_container(default)
+    changed = {f"{g}.{k}": v for g in new if isinstance(new[g], dict) for k, v in new[g].items() if old[g][k] != v}
+    assert changed == {f"env.{k}": v for k, v in S45_ENV.items()}
     assert {k: v for k, v in new.items() if not isinstance(v, dict)} == {
         k: v for k, v in old.items() if not isinstance(v, dict)
     }

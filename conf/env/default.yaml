@@ -1,13 +1,12 @@
-# The default environment (since session 36): the paper's (conf/env/paper.yaml, = uav_torchrl.envs.EnvConfig's defaults)
-# plus the env changes of the issue 12 study that the default KbDDPG is trained with (docs/learning.md; every algorithm
-# trains and every policy is evaluated in it): the session-18 environment (conf/env/session18.yaml: the density patch
-# and the weighted obstacle bearing) plus the keys below. env=paper drops them all; env=session18 keeps its two.
+# The default environment (since session 45): the session-36 environment (conf/env/session36.yaml: the paper's plus the
+# issue 12 study's density patch, weighted obstacle bearing, seen-ever flags, safety filter and sweep cue) trained on a
+# reward of the measured quantity only (docs/learning.md "Thirty-fifth round", sessions 44-45): r = r2 + r4, k2 per
+# step with the target in view and -k4 on a collision. Every algorithm trains, and every policy is evaluated, in it;
+# only the reward differs from env=session36, so tracking steps, collisions and search read the same in both.
+# env=paper drops every study key; env=session36 and env=session18 keep theirs.
 defaults:
-  - session18
+  - session36
   - _self_
-k5: 5.0                       # beyond the paper (session 23): a reward for cells first seen (paper: 0)
-coverage_patch: true          # beyond the paper (session 23): the density patch also carries its seen-ever flags
-shield_horizon: 2             # beyond the paper (session 24): the safety filter on the heading rate (paper: 0, none; the study evaluates with 3)
-sweep_cue: true               # beyond the paper (session 16): the bearing phi_s to the coverage sweep's waypoint in the state
-sweep_regions: 1              # session 34: the cue sweeps one serpentine over the whole map
-planner_regions: 2            # session 36: the coverage planner baseline keeps the paper's 2 x 2 sub-regions
+k1: 0.0                       # beyond the paper (session 44): no search reward (paper: 200)
+k3: 0.0                       # beyond the paper (session 44): no target-loss penalty (paper: 25)
+k5: 0.0                       # beyond the paper (session 44): no coverage reward (session 36: 5; paper: 0)

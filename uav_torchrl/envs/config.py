@@ -2,7 +2,7 @@
 
 Defaults are Table 1 of Feng et al. (2025) where the paper gives a value; the rest are our documented
 choices (see the comments in ``conf/env/paper.yaml``, which a test keeps identical to these defaults). The
-Hydra default environment, ``conf/env/default.yaml``, is that plus two keys of the issue 12 study.
+Hydra default environment, ``conf/env/default.yaml``, is that plus keys of the issue 12 study (its comments list them).
 """
 
 from __future__ import annotations
