@@ -83,3 +83,37 @@ def test_torchrl_gymenv_wraps_it():
     td = env.rollout(40, break_when_any_done=False)  # random actions: collisions auto-reset
     assert td["next", "observation"].shape == (40, 6)
     assert td["next", "uav_history"].shape == (40, 100, 2)
+
+
+def test_unseeded_copies_fly_different_worlds_and_seeded_resets_repeat():
+    """Gymnasium's seeding: a fresh env reset without a seed draws its worlds from OS entropy (np_random), so
+    unseeded copies differ; reset(seed=s) gives the same world every time."""
+    vec = gym.vector.SyncVectorEnv([lambda: gym.make("UAVSearchTrack-v0") for _ in range(3)])
+    _, info = vec.reset()
+    targets = {tuple(t) for t in np.asarray(info["target_position"]).reshape(3, 2).round(4).tolist()}
+    assert len(targets) == 3
+    assert all(e.unwrapped.np_random is not None for e in vec.envs)
+    env = gym.make("UAVSearchTrack-v0")
+    first = env.reset(seed=11)[1]["target_position"]
+    env.reset()
+    again = env.reset(seed=11)[1]["target_position"]
+    np.testing.assert_array_equal(first, again)
+    other = gym.make("UAVSearchTrack-v0").reset(seed=11)[1]["target_position"]
+    np.testing.assert_array_equal(first, other)
+
+
+def test_step_after_the_episode_ended_needs_a_reset():
+    env = gym.make("UAVSearchTrack-v0", max_steps=3)
+    with pytest.raises(gym.error.ResetNeeded):
+        env.unwrapped.step(np.zeros(1, np.float32))
+    env.reset(seed=0)
+    truncated = False
+    for _ in range(3):
+        *_, terminated, truncated, _ = env.step(np.zeros(1, np.float32))
+        if terminated:
+            break
+    assert terminated or truncated
+    with pytest.raises(gym.error.ResetNeeded, match="call reset"):
+        env.unwrapped.step(np.zeros(1, np.float32))
+    env.reset()
+    env.step(np.zeros(1, np.float32))  # a reset clears it

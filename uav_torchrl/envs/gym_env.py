@@ -27,6 +27,11 @@ class UAVSearchTrackGym(gym.Env):
     Keyword arguments are ``EnvConfig`` keys, plus ``frameskip`` (action repeats per step, as TorchRL's
     ``GymEnv(frame_skip=...)`` passes it). ``info`` carries the ground truth (positions, entropy,
     coverage, reward terms).
+
+    Seeding follows Gymnasium: ``reset(seed=s)`` starts a deterministic sequence of worlds; the first
+    ``reset()`` without a seed draws one from ``np_random`` (OS entropy), so unseeded copies (e.g. a
+    ``SyncVectorEnv``) fly different worlds. ``step()`` after ``terminated`` or ``truncated`` raises
+    ``gymnasium.error.ResetNeeded``.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -37,6 +42,7 @@ class UAVSearchTrackGym(gym.Env):
         if isinstance(frameskip, bool) or not isinstance(frameskip, int) or frameskip < 1:
             raise ValueError(f"frameskip={frameskip!r}: must be a positive integer")
         self.render_mode, self.frameskip = render_mode, frameskip
+        # seed 0 lays out the construction-time world only: every episode's world comes from reset()
         self._env = UAVSearchTrackEnv(EnvConfig.from_any(config), num_envs=1, seed=0)
         cfg = self._env.config
         span = cfg.size + cfg.pad
@@ -58,6 +64,7 @@ class UAVSearchTrackGym(gym.Env):
         low = self._env.action_spec.space.low[0].cpu().numpy()
         self.action_space = spaces.Box(low, -low, dtype=np.float32)
         self._td = None
+        self._ended = False  # the episode terminated or was truncated: step() needs a reset() first
 
     def _obs(self, td: Any) -> dict[str, np.ndarray]:
         return {k: td[k][0].cpu().numpy() for k in self.observation_space.spaces}
@@ -71,15 +78,19 @@ class UAVSearchTrackGym(gym.Env):
         return info
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict, dict]:
+        first = self._np_random is None  # gymnasium seeds np_random on first use (OS entropy without a seed)
         super().reset(seed=seed)
-        if seed is not None:
-            self._env.set_seed(seed)
+        if seed is not None or first:
+            self._env.set_seed(int(seed) if seed is not None else int(self.np_random.integers(2**63 - 1)))
         self._td = self._env.reset()
+        self._ended = False
         return self._obs(self._td), self._info(self._td)
 
     def step(self, action: np.ndarray) -> tuple[dict, float, bool, bool, dict]:
         if self._td is None:
-            raise RuntimeError("call reset() before step()")
+            raise gym.error.ResetNeeded("call reset() before step()")
+        if self._ended:
+            raise gym.error.ResetNeeded("step() after the episode terminated or was truncated: call reset() first")
         act = torch.as_tensor(np.asarray(action, dtype=np.float32)).reshape(1, -1)
         reward = 0.0
         for _ in range(self.frameskip):  # repeat the action, summing rewards, until the episode ends
@@ -89,7 +100,9 @@ class UAVSearchTrackGym(gym.Env):
             reward += float(nxt["reward"][0, 0])
             if bool(nxt["done"][0, 0]):
                 break
-        return self._obs(nxt), reward, bool(nxt["terminated"][0, 0]), bool(nxt["truncated"][0, 0]), self._info(nxt)
+        terminated, truncated = bool(nxt["terminated"][0, 0]), bool(nxt["truncated"][0, 0])
+        self._ended = terminated or truncated
+        return self._obs(nxt), reward, terminated, truncated, self._info(nxt)
 
     def render(self) -> np.ndarray | None:
         return self._env.render(0) if self.render_mode == "rgb_array" else None
