@@ -2,6 +2,7 @@
 #   python -m uav_torchrl.evaluate policy=cpp episodes=100 env.size=150
 defaults:
   - env: default
+  - run_folder
   - _self_
 policy: prior           # prior | cpp | random_walk | straight | oracle (the prior on the true target bearing: a tracking ceiling, reads ground truth)
 checkpoint: null        # a training checkpoint.pt: evaluate its trained actor instead of `policy`

@@ -1,6 +1,7 @@
 # Read a trained KAN actor back as a formula: python -m uav_torchrl.explain checkpoint=PATH
 defaults:
   - env: default
+  - run_folder
   - _self_
 checkpoint: null        # a training checkpoint.pt of a kbddpg or kan_ddpg run
 episodes: 100           # fixed-suite worlds on which the actor and its formula are both flown

@@ -2,6 +2,7 @@
 defaults:
   - env: paper              # the paper's environment and GP: Table 2 / Figure 5 do not depend on the trained agent
   - predict: paper
+  - run_folder
   - _self_
 profile: quick          # quick (CI, ~1 min) | full (the paper's sample sizes)
 profiles:

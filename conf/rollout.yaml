@@ -2,6 +2,7 @@
 # save a picture of world 0's episode. `python -m uav_torchrl.rollout num_envs=64 env.size=200`
 defaults:
   - env: default
+  - run_folder
   - _self_
 num_envs: 16            # worlds stepped together; one episode each
 seed: 0

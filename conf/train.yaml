@@ -4,6 +4,7 @@ defaults:
   - state: default
   - algo: kbddpg
   - predict: default
+  - run_folder
   - _self_
 episodes: 20            # training episodes (the paper: 100); the default is a short run (the actor moves from episode 12)
 num_envs: 1             # worlds stepped together (the paper trains one at a time)

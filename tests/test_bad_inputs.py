@@ -224,6 +224,9 @@ RUN_BAD = {
     },
     "experiments/report": {"root": "", "out": "", "prefer": [], "strict": "yes"},
 }
+for _entry, _table in RUN_BAD.items():  # conf/run_folder.yaml's key, composed by every entry point but the report
+    if _entry != "experiments/report":
+        _table["overwrite"] = "yes"
 GROUPS = {"env": ENV_BAD, "state": STATE_BAD, "predict": PREDICT_BAD, "algo": ALGO_BAD}
 NOT_KEYS = ("defaults", "hydra", "profiles")  # Hydra's own nodes; profiles are checked through `profile`
 
@@ -323,5 +326,4 @@ def test_command_line_bad_value_exits_non_zero_and_writes_nothing(tmp_path, modu
     assert out.returncode != 0
     key, value = override.split("=")
     assert f"{key}={value!r}" in out.stderr or f"{key}={value}" in out.stderr, out.stderr[-2000:]
-    written = {p.name for p in tmp_path.iterdir()} - {".hydra", f"{module.split('.')[-1]}.log"}
-    assert not written, written  # Hydra's own config record and log only: no results, no checkpoint
+    assert not list(tmp_path.iterdir())  # refused before Hydra writes its record or log: nothing at all

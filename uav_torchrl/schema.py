@@ -14,7 +14,20 @@ from uav_torchrl.algos.schema import validate_algo
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor, predict_config
 from uav_torchrl.transforms import make_state_transforms
-from uav_torchrl.validation import Check, check_keys
+from uav_torchrl.validation import Check, boolean, check_keys
+
+#: the config groups an entry point may compose (their own checks refuse their unknown keys)
+GROUP_KEYS = ("env", "state", "predict", "algo")
+#: run keys every entry point has (conf/run_folder.yaml)
+COMMON_KEYS: dict[str, Check] = {"overwrite": boolean}
+
+
+def refuse_unknown_keys(plain: Mapping[str, Any], run_keys: Mapping[str, Check], also: tuple[str, ...] = ()) -> None:
+    """One ValueError naming the first top-level key that is neither a run key, a group nor in ``also`` (a typo
+    such as ``+checkpoint_evry=1`` would otherwise be ignored)."""
+    for key, value in plain.items():
+        if key not in run_keys and key not in COMMON_KEYS and key not in GROUP_KEYS and key not in also:
+            raise ValueError(f"{key}={value!r}: unknown key (known: {sorted({*run_keys, *COMMON_KEYS})})")
 
 
 def plain_config(cfg: Mapping[str, Any] | DictConfig) -> dict[str, Any]:
@@ -42,8 +55,12 @@ def validate_groups(cfg: Mapping[str, Any] | DictConfig) -> EnvConfig | None:
     return env
 
 
-def validate_config(cfg: Mapping[str, Any] | DictConfig, run_keys: Mapping[str, Check]) -> EnvConfig | None:
-    """The run keys of ``run_keys`` first, then the groups (:func:`validate_groups`)."""
+def validate_config(
+    cfg: Mapping[str, Any] | DictConfig, run_keys: Mapping[str, Check], also: tuple[str, ...] = ()
+) -> EnvConfig | None:
+    """Unknown top-level keys (those in ``also`` are checked by the caller), the run keys of ``run_keys``, then the
+    groups (:func:`validate_groups`)."""
     plain = plain_config(cfg)  # resolved once for both
-    check_keys(plain, run_keys)
+    refuse_unknown_keys(plain, run_keys, also)
+    check_keys(plain, {**COMMON_KEYS, **run_keys})
     return validate_groups(plain)

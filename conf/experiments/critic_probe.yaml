@@ -2,6 +2,7 @@
 # Can a critic learn the action slope? python -m uav_torchrl.experiments.critic_probe checkpoint=PATH
 defaults:
   - /env: default
+  - /run_folder
   - _self_
 checkpoint: ???         # a training checkpoint.pt (its critic's shape, reward scale, GP and actor)
 actor: start            # start (KbDDPG: the prior behind the run's GP) | trained

@@ -2,6 +2,7 @@
 # Diagnostics of a trained actor-critic: python -m uav_torchrl.experiments.diagnose checkpoint=PATH
 defaults:
   - /env: default
+  - /run_folder
   - _self_
 checkpoint: ???         # a training checkpoint.pt
 episodes: 16            # held-out worlds the deterministic actor flies (one episode each)

@@ -2,6 +2,7 @@
 # Figures 11/12: python -m uav_torchrl.experiments.fig11_12_training [profile=full] [sweep_dir=PATH]
 defaults:
   - /env: default
+  - /run_folder
   - _self_
 profile: quick
 sweep_dir: null         # a `train --multirun` sweep folder to aggregate instead of training here (a path or a list of paths)

@@ -2,6 +2,7 @@
 # Figures 13/14: python -m uav_torchrl.experiments.fig13_14_scenarios [profile=full] [checkpoint=PATH]
 defaults:
   - /env: default
+  - /run_folder
   - _self_
 profile: quick
 checkpoint: null        # a training checkpoint.pt; null = train one with the profile's train block

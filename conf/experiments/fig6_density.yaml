@@ -2,6 +2,7 @@
 # Figure 6: python -m uav_torchrl.experiments.fig6_density [profile=full]
 defaults:
   - /env: paper             # the paper's environment: this figure does not depend on a trained agent
+  - /run_folder
   - _self_
 profile: quick
 profiles:

@@ -2,6 +2,7 @@
 # Figure 7: python -m uav_torchrl.experiments.fig7_alpha [profile=full] [sweep_dir=PATH]
 defaults:
   - /env: default
+  - /run_folder
   - _self_
 profile: quick
 sweep_dir: null         # a `train --multirun env.alpha=... seed=...` sweep folder instead of training here (a path or a list of paths)

@@ -2,6 +2,7 @@
 # Figures 8 and 10: python -m uav_torchrl.experiments.fig8_10_search [profile=full] [checkpoint=PATH]
 defaults:
   - /env: default
+  - /run_folder
   - _self_
 profile: quick
 checkpoint: null        # a training checkpoint.pt of the agent to test; null = train one with the profile's train block

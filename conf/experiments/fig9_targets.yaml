@@ -2,6 +2,7 @@
 # Figure 9: python -m uav_torchrl.experiments.fig9_targets [profile=full]
 defaults:
   - /env: paper             # the paper's environment: this figure does not depend on a trained agent
+  - /run_folder
   - _self_
 profile: quick
 profiles:

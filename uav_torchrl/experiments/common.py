@@ -14,7 +14,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from uav_torchrl.files import atomic_write, pyplot, save_figure, write_json  # noqa: F401 (the experiments use them)
-from uav_torchrl.schema import validate_groups
+from uav_torchrl.schema import COMMON_KEYS, plain_config, refuse_unknown_keys, validate_groups
 from uav_torchrl.validation import (
     boolean,
     check_keys,
@@ -184,8 +184,9 @@ def text_list(key: str, value: Any) -> None:
 
 def validate_experiment(cfg: Mapping[str, Any] | DictConfig) -> None:
     """One ValueError naming the first bad key of an experiment's config: run keys, profile, groups."""
-    plain = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
-    check_keys(plain, EXPERIMENT_KEYS)
+    plain = plain_config(cfg)
+    refuse_unknown_keys(plain, EXPERIMENT_KEYS, also=("profile", "profiles"))
+    check_keys(plain, {**COMMON_KEYS, **EXPERIMENT_KEYS})
     if "profiles" in cfg:
         profile(cfg)  # type: ignore[arg-type]
     validate_groups(plain)  # the env (and predict) group the experiment composes

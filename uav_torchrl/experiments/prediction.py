@@ -274,7 +274,7 @@ PREDICTION_KEYS = {
 
 def validate(cfg: DictConfig) -> None:
     """One ValueError naming the first bad key (run keys, profile, env and predict groups)."""
-    validate_config(cfg, PREDICTION_KEYS)
+    validate_config(cfg, PREDICTION_KEYS, also=("profile", "profiles"))
     if cfg.profile not in cfg.profiles:
         raise ValueError(f"profile={cfg.profile!r}: expected one of {list(cfg.profiles)}")
 
