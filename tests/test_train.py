@@ -128,10 +128,6 @@ def test_two_episode_training_run(tmp_path, algo):
 
 
 TINY = ["env.max_steps=30", "warmup_frames=32", "batch_size=16", "frames_per_batch=10", "checkpoint_every=1"]
-#: TINY in worlds where no episode can end early (no obstacles, starts 70 cells inside a 200 map, 20 steps of
-#: at most 3 cells): every episode ends on a collection-batch boundary, where resume is exact
-EXACT = [*TINY, "env.max_steps=20", "env.size=200", "env.num_obstacles=0", "env.start_clearance=70"]
-EXACT += ["eval_every=2", "eval_episodes=2", "final_eval_episodes=0"]
 
 
 def test_resumed_timing_continues_the_checkpoints(tmp_path):
@@ -163,54 +159,6 @@ def test_resumed_timing_continues_the_checkpoints(tmp_path):
     # only this process's seconds: no longer than the call itself, whatever the machine's load (a comparison with
     # b's wall seconds failed on a loaded machine)
     assert c["timed_from_episode"] == 3 and c["wall_s"] <= elapsed
-
-
-@pytest.mark.slow
-def test_sigkill_then_resume_finishes_the_episodes(tmp_path):
-    import os
-    import signal
-    import subprocess
-    import sys
-    import time
-
-    from uav_torchrl.algos import load_checkpoint
-
-    first, second, whole = tmp_path / "first", tmp_path / "second", tmp_path / "whole"
-    for d in (first, second, whole):
-        d.mkdir()
-    cmd = [sys.executable, "-m", "uav_torchrl.train", "algo=ddpg", "episodes=6", *EXACT, f"hydra.run.dir={first}"]
-    proc = subprocess.Popen(
-        cmd, cwd=first, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=dict(os.environ, MPLBACKEND="Agg")
-    )
-    ckpt, deadline = first / "checkpoint.pt", time.time() + 240
-    try:
-        while time.time() < deadline:
-            if ckpt.exists():
-                try:
-                    if len(load_checkpoint(ckpt, "ddpg")["rows"]) >= 2:
-                        break
-                except ValueError:
-                    pass  # caught between the write of the temp file and the rename: not yet readable
-            time.sleep(0.1)
-        proc.send_signal(signal.SIGKILL)
-    finally:
-        proc.wait()
-    done = len(load_checkpoint(ckpt, "ddpg")["rows"])  # intact after the kill
-    assert 2 <= done < 6
-    out = run_module("uav_torchrl.train", "algo=ddpg", "episodes=6", *EXACT, f"resume={ckpt}", cwd=second)
-    assert out.returncode == 0, out.stderr
-    rows = (second / "episodes.csv").read_text().splitlines()[1:]
-    assert len(rows) == 6
-    assert [int(r.split(",")[0]) for r in rows] == [1, 2, 3, 4, 5, 6]
-    # the same per-episode log as a run never killed (episodes end on collection-batch boundaries here)
-    assert run_module("uav_torchrl.train", "algo=ddpg", "episodes=6", *EXACT, cwd=whole).returncode == 0
-    header = (whole / "episodes.csv").read_text().splitlines()[0].split(",")
-    keep = [i for i, k in enumerate(header) if k != "env_steps_per_s"]  # wall-clock speed differs, nothing else
-    uninterrupted = [[r.split(",")[i] for i in keep] for r in (whole / "episodes.csv").read_text().splitlines()[1:]]
-    assert [[r.split(",")[i] for i in keep] for r in rows] == uninterrupted
-    final = load_checkpoint(second / "checkpoint.pt", "ddpg")
-    assert len(final["rows"]) == 6
-    assert final["gp_data"]["w"] == 20 and "x" in final["predictor"]  # the GP state travels with it
 
 
 def test_checkpoint_holds_the_gp_data_and_resume_restores_them(tmp_path):

@@ -334,6 +334,10 @@ class Run:
     logger: Any = None
     average: torch.nn.Module | None = None  # algo.actor_average > 0: the EMA of the actor's weights (algos.averaging)
     store_anchor: bool = False  # pi0(s) goes into the buffer (KbDDPG's prior anchor; not in older resumed buffers)
+    collector: Any = None  # the TorchRL Collector: its carried observation is part of a checkpoint
+    ret: torch.Tensor | None = None  # per world: the reward and tracking steps of the episode in progress
+    track: torch.Tensor | None = None
+    checkpoint_due: bool = False  # a checkpoint_every-th episode ended in this batch: checkpoint after it
 
     @property
     def algo(self) -> DictConfig:
@@ -430,8 +434,36 @@ def restore(run: Run, path: str) -> dict[str, Any]:
     return state
 
 
+def collection_state(run: Run) -> dict[str, Any]:
+    """What the episodes in progress need to go on exactly after a resume (written between collection batches):
+    the collector's carried observation, every world's state and the env's generators, the GP fill's episodes,
+    the per-world reward and tracking sums, and the update diagnostics not yet logged."""
+    fill = run.fill
+    return {
+        "carrier": run.collector._carrier.clone(),  # TorchRL keeps the next step's input here between batches
+        "env": run.env.base_env.world_state(),
+        "fill": fill.episode_state() if fill is not None else None,
+        "ret": run.ret.clone(),
+        "track": run.track.clone(),
+        "losses": dict(run.losses),
+        "diag_sum": dict(run.diag_sum),
+        "diag_n": run.diag_n,
+    }
+
+
+def load_collection_state(run: Run, state: dict[str, Any]) -> None:
+    """Put :func:`collection_state` back into a freshly built run whose collector has made its first reset."""
+    device = run.ret.device
+    run.collector._carrier = state["carrier"].to(device)
+    run.env.base_env.load_world_state(state["env"])
+    if run.fill is not None:
+        run.fill.load_episode_state(state["fill"])
+    run.ret, run.track = state["ret"].to(device), state["track"].to(device)
+    run.losses, run.diag_sum, run.diag_n = dict(state["losses"]), dict(state["diag_sum"]), int(state["diag_n"])
+
+
 def save_run(run: Run) -> None:
-    """``checkpoint.pt``: everything :func:`restore` reads, written atomically."""
+    """``checkpoint.pt``: everything :func:`restore` reads, written atomically between collection batches."""
     fill, env = run.fill, run.env
     save_checkpoint(
         run.out / "checkpoint.pt",
@@ -455,6 +487,8 @@ def save_run(run: Run) -> None:
             "gp_data": fill.dataset.state_dict() if fill is not None else None,
             "gp_since_fit": fill._since_fit if fill is not None else 0,
             "rng": torch.get_rng_state(),
+            "cuda_rng": torch.cuda.get_rng_state_all() if torch.cuda.is_available() else None,
+            "collection": collection_state(run),
             "env_rng": env.base_env._generator.get_state(),
             "env_rng_before_reset": env.base_env.rng_before_reset,
             "update_carry": run.update_carry,
@@ -576,7 +610,7 @@ def log_episode(
     run: Run, nxt: TensorDictBase, w: int, t: int, ret: float, track: float, env_steps_per_s: float
 ) -> None:
     """One row of episodes.csv (and the logger) for world ``w``'s episode that ended at column ``t``;
-    then the periodic evaluation and checkpoint when they are due."""
+    then the periodic evaluation when it is due (and the checkpoint after the batch)."""
     cfg = run.cfg
     d_n, d_sum = run.diag_n, run.diag_sum
     row = {
@@ -601,14 +635,13 @@ def log_episode(
     if int(cfg.eval_every) and len(run.rows) % int(cfg.eval_every) == 0:
         evaluate_now(run)
     if len(run.rows) % int(cfg.checkpoint_every) == 0:
-        save_run(run)
+        run.checkpoint_due = True  # written after this batch, where the whole collection state is at hand
 
 
 def finish(run: Run) -> None:
-    """Final checkpoint, networks, timing.json, training.png and the start-vs-trained suite comparison."""
+    """Networks, timing.json, training.png and the start-vs-trained suite comparison (after the final checkpoint)."""
     cfg, out, clock = run.cfg, run.out, run.clock
     wall, policy_seconds = run.wall(), run.policy_clock.seconds
-    save_run(run)
     sync_critic(run.loss, run.critic)
     for name, module in (("actor.pt", run.product), ("critic.pt", run.critic)):
         atomic_torch_save(module.state_dict(), out / name)
@@ -647,19 +680,23 @@ def _train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     state = restore(run, str(cfg.resume)) if cfg.get("resume") else None
     anchored = float(cfg.algo.get("prior_weight", 0.0)) > 0
     run.store_anchor = anchored and (len(run.buffer) == 0 or ANCHOR_KEY in run.buffer[:1].keys())
-    collector = Collector(
+    run.collector = collector = Collector(
         run.env, run.explore, frames_per_batch=int(cfg.frames_per_batch), total_frames=-1,
         auto_register_policy_transforms=False,
     )  # fmt: skip
-    if state is not None:  # after the collector's construction: its reset commits (empty) GP episodes and
-        torch.set_rng_state(state["rng"])  # its policy probe draws exploration noise from the global RNG
-        if run.fill is not None:
-            run.fill.dataset, run.fill._since_fit = state["gp_dataset"], int(state["gp_since_fit"])
-    run.policy_clock = _Stopwatch(run.explore, run.policy_before)
-    start_logs(run)
     n, episodes = int(cfg.num_envs), int(cfg.episodes)
     device = next(run.actor.parameters()).device
-    ret, track = torch.zeros(n, device=device), torch.zeros(n, device=device)
+    run.ret, run.track = torch.zeros(n, device=device), torch.zeros(n, device=device)
+    if state is not None:  # after the collector's construction: its reset commits (empty) GP episodes and
+        torch.set_rng_state(state["rng"])  # its policy probe draws exploration noise from the global RNG
+        if state.get("cuda_rng") is not None and torch.cuda.is_available():
+            torch.cuda.set_rng_state_all(state["cuda_rng"])
+        if run.fill is not None:
+            run.fill.dataset, run.fill._since_fit = state["gp_dataset"], int(state["gp_since_fit"])
+        if state.get("collection") is not None:  # the episodes in progress go on (else they restart, see restore)
+            load_collection_state(run, state["collection"])
+    run.policy_clock = _Stopwatch(run.explore, run.policy_before)
+    start_logs(run)
     bar = tqdm(total=episodes, initial=len(run.rows), desc=f"train {cfg.algo.name}", disable=not cfg.progress)
     run.started, batches = time.perf_counter(), iter(collector)
     while len(run.rows) < episodes:
@@ -670,7 +707,7 @@ def _train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
         store(run, data)
         update_round(run, data.numel())
         run.clock["update_s"] += time.perf_counter() - t1
-        nxt = data["next"]
+        nxt, ret, track = data["next"], run.ret, run.track
         for t in range(data.shape[1]):  # log: one column of steps at a time, each finished episode a row
             ret += nxt["reward"][:, t, 0]
             track += nxt["target_visible"][:, t, 0].float()
@@ -680,7 +717,11 @@ def _train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
                     log_episode(run, nxt, w, t, float(ret[w]), float(track[w]), speed)
                     bar.update(1)
                 ret[w], track[w] = 0.0, 0.0
+        if run.checkpoint_due and len(run.rows) < episodes:
+            save_run(run)
+            run.checkpoint_due = False
     bar.close()
+    save_run(run)  # the final checkpoint, while the collector still holds its state
     collector.shutdown()
     finish(run)
     return run.rows

@@ -887,6 +887,41 @@ class UAVSearchTrackEnv(EnvBase):
         false = torch.zeros((n, 1), dtype=torch.bool, device=dev)
         return self._output(self._state, self._last, None, false, false.clone())
 
+    # ------------------------------------------------------------------ exact resume
+    #: the tensors that change while worlds are stepped (maps, coverage, density, tracks); with ``_state``,
+    #: ``_last`` and the generators they are everything a stepped env holds beyond its construction
+    _WORLD_TENSORS = ("_cells", "_occlusion", "_explorable", "_covered_count", "_uav_track", "_target_track")
+    _DENSITY_TENSORS = ("q", "scale", "s1", "s2")
+
+    def world_state(self) -> dict[str, Any]:
+        """Every world as it stands mid-episode, and the generators' states (training checkpoints): after
+        :meth:`load_world_state` the env steps on exactly as this one would."""
+        assert self._last is not None
+        return {
+            "tensors": {k: getattr(self, k).clone() for k in self._WORLD_TENSORS},
+            "density": {k: getattr(self._info, k).clone() for k in self._DENSITY_TENSORS},
+            "state": {k: v.clone() for k, v in self._state.items()},
+            "last": {k: v.clone() for k, v in self._last.items()},
+            "rng": self._generator.get_state(),
+            "rng_before_reset": self.rng_before_reset,
+            "world_rngs": None if self._world_gens is None else [g.get_state() for g in self._world_gens],
+        }
+
+    def load_world_state(self, state: Mapping[str, Any]) -> None:
+        """Restore :meth:`world_state` into an env built with the same config and number of worlds."""
+        dev = self.device
+        for k in self._WORLD_TENSORS:
+            setattr(self, k, state["tensors"][k].to(dev).clone())
+        for k in self._DENSITY_TENSORS:
+            setattr(self._info, k, state["density"][k].to(dev).clone())
+        self._state = {k: v.to(dev).clone() for k, v in state["state"].items()}
+        self._last = {k: v.to(dev).clone() for k, v in state["last"].items()}
+        self._generator.set_state(state["rng"])
+        self.rng_before_reset = state["rng_before_reset"]
+        if state["world_rngs"] is not None and self._world_gens is not None:
+            for g, s in zip(self._world_gens, state["world_rngs"], strict=True):
+                g.set_state(s)
+
     # ------------------------------------------------------------------ inspection & rendering
     def world_maps(self, world: int = 0) -> dict[str, np.ndarray]:
         """Obstacle/occlusion/covered grids and density Phi of one world, [M, M] arrays indexed [x, y]."""

@@ -11,7 +11,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, OmegaConf, open_dict
 
 from uav_torchrl.files import atomic_write, pyplot, save_figure, write_json  # noqa: F401 (the experiments use them)
 from uav_torchrl.schema import COMMON_KEYS, plain_config, refuse_unknown_keys, validate_groups
@@ -57,15 +57,27 @@ def train_config(algo: str, env: Mapping[str, Any] | DictConfig, **overrides: An
     from uav_torchrl.algos import check_algo
 
     check_algo(algo)
-    cfg = OmegaConf.load(CONF / "train.yaml")
-    for key in ("defaults", "hydra"):
-        cfg.pop(key)
+    cfg = compose_config("train", [f"algo={algo}"])
     cfg.env = OmegaConf.create(OmegaConf.to_container(env, resolve=True) if isinstance(env, DictConfig) else env)
-    cfg.state = group_config("state", "default")
-    cfg.algo = group_config("algo", algo)
-    cfg.predict = group_config("predict", "default")
     for key, val in overrides.items():
         OmegaConf.update(cfg, key, val)
+    return cfg
+
+
+def compose_config(config_name: str, overrides: list[str]) -> DictConfig:
+    """``conf/<config_name>.yaml`` with ``overrides`` as Hydra composes it, without its ``hydra`` node (inside a
+    running Hydra app too, which shares the same config folder)."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    if GlobalHydra.instance().is_initialized():
+        cfg = compose(config_name=config_name, overrides=overrides)
+    else:
+        with initialize_config_dir(config_dir=str(CONF), version_base=None):
+            cfg = compose(config_name=config_name, overrides=overrides)
+    if "hydra" in cfg:
+        with open_dict(cfg):
+            del cfg["hydra"]
     return cfg
 
 

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from typing import Any
 
 import torch
 from tensordict import TensorDictBase
@@ -143,6 +145,32 @@ class TargetPredictorFill(Transform):
         self.turned = torch.zeros(n, device=device)  # angle flown round it so far (rad)
         self.theta0 = torch.zeros(n, device=device)  # where the spiral starts, and its sense (+1 / -1)
         self.spin = torch.ones(n, device=device)
+
+    #: the per-world tensors of the episodes in progress (mode, prediction, spiral), for exact resume
+    _EPISODE_TENSORS = (
+        "mode",
+        "k",
+        "hist",
+        "log",
+        "plan",
+        "plan_var",
+        "reloc_left",
+        "anchor",
+        "turned",
+        "theta0",
+        "spin",
+    )
+
+    def episode_state(self) -> dict[str, Any]:
+        """The episodes in progress in every world and the refit counter (the dataset and GP are saved apart)."""
+        return {"tensors": {k: getattr(self, k).clone() for k in self._EPISODE_TENSORS}, "since_fit": self._since_fit}
+
+    def load_episode_state(self, state: Mapping[str, Any]) -> None:
+        """Restore :meth:`episode_state` after the first reset (which sized the per-world tensors)."""
+        dev = self.mode.device
+        for k in self._EPISODE_TENSORS:
+            setattr(self, k, state["tensors"][k].to(dev).clone())
+        self._since_fit = int(state["since_fit"])
 
     def refit(self) -> None:
         """Fit the GP on the stored pairs (between episodes)."""
