@@ -64,11 +64,12 @@ def make_empty_env():
     return empty_env
 
 
-def run_module(module: str, *overrides: str, cwd, timeout: int = 600):
-    """Run ``python -m module overrides...`` (a Hydra entry point) in ``cwd`` writing its outputs there."""
+def run_module(module: str, *overrides: str, cwd, timeout: int = 600, run_dir=None):
+    """Run ``python -m module overrides...`` (a Hydra entry point) in ``cwd`` writing its outputs there (or in
+    ``run_dir``)."""
     import subprocess
     import sys
 
-    cmd = [sys.executable, "-m", module, *overrides, f"hydra.run.dir={cwd}"]
+    cmd = [sys.executable, "-m", module, *overrides, f"hydra.run.dir={run_dir or cwd}"]
     env = dict(os.environ, MPLBACKEND="Agg")
     return subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)

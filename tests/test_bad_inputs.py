@@ -327,3 +327,11 @@ def test_command_line_bad_value_exits_non_zero_and_writes_nothing(tmp_path, modu
     key, value = override.split("=")
     assert f"{key}={value!r}" in out.stderr or f"{key}={value}" in out.stderr, out.stderr[-2000:]
     assert not list(tmp_path.iterdir())  # refused before Hydra writes its record or log: nothing at all
+
+
+def test_a_range_message_never_offers_infinity():
+    """``k_p=inf`` is refused as not finite, without a message that claims [0, inf] is allowed."""
+    from uav_torchrl.evaluate import EVALUATE_KEYS
+
+    with pytest.raises(ValueError, match=r"^k_p=inf: must be a finite number >= 0$"):
+        EVALUATE_KEYS["k_p"]("k_p", float("inf"))

@@ -62,3 +62,46 @@ def test_the_export_refuses_resume_diagnose_and_overwriting_its_source(trained, 
         export_policy(full, tmp_path / "missing" / "p.pt")
     with pytest.raises(SystemExit, match="usage"):
         main([f"checkpoint={full}"])
+
+
+def test_the_export_refuses_a_folder_as_out_and_leaves_no_temp_file(trained, tmp_path):
+    from uav_torchrl.export_policy import export_policy
+
+    full, _, _ = trained
+    folder = tmp_path / "exports"
+    folder.mkdir()
+    with pytest.raises(ValueError, match=r"out=.*is a folder"):
+        export_policy(full, folder)
+    assert list(tmp_path.iterdir()) == [folder] and not list(folder.iterdir())
+
+
+def test_damaged_and_non_finite_checkpoints_are_refused_at_load(trained, tmp_path):
+    """A checkpoint with NaN weights, one missing a field, or a hand-made dict of the right format is refused by
+    name when it is read: evaluate and resume never start on it."""
+    from uav_torchrl.algos import load_checkpoint
+    from uav_torchrl.evaluate import evaluate_policy
+    from uav_torchrl.train import train
+
+    full, slim, over = trained
+    state = torch.load(full, weights_only=False)
+    weight = next(k for k, v in state["actor"].items() if v.is_floating_point())
+    nan = {**state, "actor": {**state["actor"], weight: torch.full_like(state["actor"][weight], float("nan"))}}
+    torch.save(nan, tmp_path / "nan.pt")
+    with pytest.raises(ValueError, match=rf"checkpoint=.*nan.pt.*non-finite values in actor.{weight}"):
+        evaluate_policy("checkpoint", EnvConfig(size=50), episodes=1, checkpoint=str(tmp_path / "nan.pt"))
+    critic_nan = {**state, "opt_critic": {**state["opt_critic"]}}
+    critic_nan["opt_critic"]["state"] = {0: {**state["opt_critic"]["state"][0]}}
+    critic_nan["opt_critic"]["state"][0]["exp_avg"] = torch.full((3,), float("inf"))
+    torch.save(critic_nan, tmp_path / "inf.pt")
+    run = tmp_path / "resumed"
+    with pytest.raises(ValueError, match=r"resume=.*inf.pt.*non-finite values in opt_critic"):
+        train(cfg_for(**{**over, "episodes": 4, "resume": str(tmp_path / "inf.pt")}), run)
+    assert not run.exists()  # refused before any file was written
+    torch.save({"format": state["format"]}, tmp_path / "bare.pt")
+    with pytest.raises(ValueError, match=r"checkpoint=.*bare.pt.*missing \['algo', 'config'"):
+        load_checkpoint(tmp_path / "bare.pt", None, key="checkpoint")
+    no_buffer = {k: v for k, v in state.items() if k != "buffer"}
+    torch.save(no_buffer, tmp_path / "no_buffer.pt")
+    with pytest.raises(ValueError, match=r"missing \['buffer'\]"):
+        load_checkpoint(tmp_path / "no_buffer.pt", None)
+    load_checkpoint(slim, None)  # an export lacks the resume fields by design

@@ -25,10 +25,15 @@ def export_policy(checkpoint: str | Path, out: str | Path) -> dict[str, Any]:
     state = load_checkpoint(src, None, key="checkpoint")
     if dst.exists() and dst.resolve() == src.resolve():
         raise ValueError(f"out={str(dst)!r}: is the checkpoint itself (the full file would be lost)")
+    if dst.is_dir():
+        raise ValueError(f"out={str(dst)!r}: is a folder; name the file to write (e.g. out={dst / 'policy.pt'})")
     if not dst.parent.is_dir():
         raise ValueError(f"out={str(dst)!r}: no folder {str(dst.parent)!r}")
     slim = policy_only(state)
-    atomic_torch_save(slim, dst)
+    try:
+        atomic_torch_save(slim, dst)
+    except OSError as err:
+        raise ValueError(f"out={str(dst)!r}: cannot write it ({err.strerror or err})") from err
     return slim
 
 

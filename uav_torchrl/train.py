@@ -766,7 +766,7 @@ def main(cfg: DictConfig) -> float | None:
         f" training time (updates {timing['update_s']:.0f} s, evaluation {timing['eval_s']:.0f} s)"
     )
     ba, objective = out / "before_after.json", None
-    if ba.exists():
+    if int(cfg.final_eval_episodes):  # (a file left by an earlier run in this folder is not this run's)
         result = json.loads(ba.read_text())
         print("  fixed suite, start -> trained actor (mean [95% CI]):")
         for k in COMPARE_FIELDS:
@@ -779,7 +779,8 @@ def main(cfg: DictConfig) -> float | None:
         print(f"  {result['verdict']['text']}")
         print("  (training-episode columns above are single noisy worlds; the suite numbers are the measure)")
         objective = float(result["tracking_steps"]["trained"]["mean"])
-    print(f"wrote {out}/episodes.csv, eval.csv, timing.json, actor.pt, critic.pt, training.png, before_after.json")
+    written = ["episodes.csv", "eval.csv", "timing.json", "checkpoint.pt", "actor.pt", "critic.pt", "training.png"]
+    print(f"wrote {out}/" + ", ".join(written + (["before_after.json"] if objective is not None else [])))
     return objective
 
 

@@ -54,12 +54,20 @@ def _fail(key: str, value: Any, why: str) -> None:
 def number(lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False, hi_open: bool = False) -> Check:
     """A finite real in the interval (``lo_open``/``hi_open`` exclude the ends)."""
     left, right = "(" if lo_open else "[", ")" if hi_open else "]"
+    if math.isinf(lo) and math.isinf(hi):
+        what = "a finite number"
+    elif math.isinf(hi):
+        what = f"a finite number {'>' if lo_open else '>='} {lo:g}"
+    elif math.isinf(lo):
+        what = f"a finite number {'<' if hi_open else '<='} {hi:g}"
+    else:
+        what = f"a number in {left}{lo:g}, {hi:g}{right}"
 
     def check(key: str, v: Any) -> None:
         ok = not isinstance(v, bool) and isinstance(v, int | float) and math.isfinite(v)
         ok = ok and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
         if not ok:
-            _fail(key, v, f"must be a number in {left}{lo:g}, {hi:g}{right}")
+            _fail(key, v, f"must be {what}")
 
     return check
 

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import torch
+from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
 from torchrl.envs import EnvBase, TransformedEnv
 
@@ -54,9 +55,46 @@ def load_checkpoint(path: str | Path, algo_name: str | None, key: str = "resume"
         raise ValueError(f"{key}={str(path)!r}: corrupt or unreadable checkpoint ({err})") from err
     if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
         raise ValueError(f"{key}={str(path)!r}: not a uav_torchrl training checkpoint (format {CHECKPOINT_FORMAT})")
+    required = POLICY_KEYS if state.get("policy_only") else POLICY_KEYS + RESUME_KEYS
+    missing = [k for k in required if k not in state]
+    if missing:
+        raise ValueError(f"{key}={str(path)!r}: damaged checkpoint, missing {missing}")
+    if not isinstance(state["config"], Mapping) or not all(s in state["config"] for s in CONFIG_SECTIONS):
+        raise ValueError(f"{key}={str(path)!r}: damaged checkpoint, its config lacks {list(CONFIG_SECTIONS)}")
     if algo_name is not None and state["algo"] != algo_name:
         raise ValueError(f"{key}={str(path)!r}: checkpoint of algo {state['algo']!r}, not {algo_name!r}")
+    for section in FINITE_SECTIONS:
+        bad = next((name for name, t in _tensors(state.get(section)) if not _finite(name, t)), None)
+        if bad is not None:
+            raise ValueError(f"{key}={str(path)!r}: non-finite values in {section}{bad} (a diverged or damaged run)")
     return state
+
+
+#: what only resuming needs beyond :data:`POLICY_KEYS` (a policy-only export drops these)
+RESUME_KEYS = ("loss", "opt_actor", "opt_critic", "buffer", "noise", "gp_data", "gp_since_fit", "rng", "env_rng")
+#: checkpoint sections whose floating-point tensors must all be finite (networks, optimiser moments, replay data,
+#: the GP); the GP data and an episode in progress hold NaN by design (unused steps), so they are not checked
+FINITE_SECTIONS = ("actor", "actor_average", "loss", "opt_actor", "opt_critic", "buffer", "demos", "predictor")
+
+
+def _tensors(value: Any, name: str = "") -> Iterator[tuple[str, torch.Tensor]]:
+    """Every tensor in a nested checkpoint entry (dicts, lists, TensorDicts), with its dotted name."""
+    if isinstance(value, torch.Tensor):
+        yield name, value
+    elif isinstance(value, TensorDictBase):
+        for k, v in value.items(include_nested=True, leaves_only=True):
+            yield f"{name}.{k}", v
+    elif isinstance(value, Mapping):
+        for k, v in value.items():
+            yield from _tensors(v, f"{name}.{k}")
+    elif isinstance(value, list | tuple):
+        for i, v in enumerate(value):
+            yield from _tensors(v, f"{name}[{i}]")
+
+
+def _finite(name: str, t: torch.Tensor) -> bool:
+    """Finite, or not a float, or a GPyTorch constraint's bound (an upper bound may be +inf)."""
+    return not t.is_floating_point() or name.endswith("_bound") or bool(torch.isfinite(t).all())
 
 
 #: what a trained agent needs (:func:`agent_from_state`; its config, logs and GP): a policy-only export keeps these
