@@ -420,8 +420,9 @@ def restore(run: Run, path: str) -> dict[str, Any]:
     run.frames, run.updates = int(state["frames"]), state["updates"]
     if len(run.rows) > int(run.cfg.episodes):
         raise ValueError(f"episodes={run.cfg.episodes}: the checkpoint {path!r} already holds {len(run.rows)} episodes")
-    # the env generator as it was before the reset that drew the worlds in play at the checkpoint: the
-    # collector's first reset draws them again (unfinished episodes of the killed run restart)
+    # the env generator as it was before the reset that drew the worlds in play at the checkpoint: the collector's
+    # first reset draws them again; the saved episodes in progress then replace them (a checkpoint without them:
+    # those episodes restart)
     run.env.base_env._generator.set_state(state.get("env_rng_before_reset", state["env_rng"]))
     run.update_carry = float(state.get("update_carry", 0.0))
     clock = state.get("clock")
