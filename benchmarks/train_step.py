@@ -29,7 +29,7 @@ from uav_torchrl.algos import make_actor, make_critic, make_env
 from uav_torchrl.algos.factory import make_algo_loss
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
-from uav_torchrl.train import ANCHOR_KEY, make_adam, update
+from uav_torchrl.training.update import ANCHOR_KEY, make_adam, update
 
 CONF = Path(__file__).resolve().parent.parent / "conf" / "algo"
 BATCH = 256
@@ -82,7 +82,7 @@ def gemm_gflops() -> float:
 
 
 def ours(algo: dict, batch: TensorDictBase, adam: str = "fused") -> Callable[[], object]:
-    """Our training update (uav_torchrl.train.update) as train() calls it with this algo config."""
+    """Our training update (uav_torchrl.training.update.update) as train() calls it with this algo config."""
     env = make_env(EnvConfig(max_steps=60), None, num_envs=1, seed=0)
     actor, critic = make_actor(algo, env), make_critic(algo, env)
     anchor = copy.deepcopy(actor)

@@ -22,7 +22,7 @@ from uav_torchrl.algos.diagnostics import (
 from uav_torchrl.algos.factory import ActionBound, blocked_mask
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
-from uav_torchrl.train import update
+from uav_torchrl.training.update import update
 from uav_torchrl.transforms import TrajectoryCentering
 
 ALGO = {**TRAIN_ALGO, "critic_cells": [32, 32]}

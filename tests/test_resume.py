@@ -71,20 +71,21 @@ def same_weights(a: Path, b: Path) -> bool:
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_resume_from_every_checkpoint_equals_the_uninterrupted_run(tmp_path, monkeypatch, case):
     import uav_torchrl.train as train_module
+    import uav_torchrl.training.resume as resume_module
     from uav_torchrl.algos import load_checkpoint
 
     saved: list[Path] = []
-    write = train_module.save_checkpoint
+    write = resume_module.save_checkpoint
 
     def keep_every_checkpoint(path, state):
         write(path, state)
         saved.append(path.with_name(f"kept_{len(saved)}.pt"))
         shutil.copy(path, saved[-1])
 
-    monkeypatch.setattr(train_module, "save_checkpoint", keep_every_checkpoint)
+    monkeypatch.setattr(resume_module, "save_checkpoint", keep_every_checkpoint)
     whole = tmp_path / "whole"
     train_module.train(case_cfg(case), whole)
-    monkeypatch.setattr(train_module, "save_checkpoint", write)
+    monkeypatch.setattr(resume_module, "save_checkpoint", write)
     expected, episodes = log_rows(whole), {**BASE, **CASES[case]}["episodes"]
     assert len(expected) == episodes
     if case == "collisions":

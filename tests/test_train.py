@@ -13,7 +13,8 @@ from omegaconf import OmegaConf
 from uav_torchrl.algos import make_actor, make_critic, make_env, make_loss
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
-from uav_torchrl.train import update, validate
+from uav_torchrl.train import validate
+from uav_torchrl.training.update import update
 
 ALGO = {
     "name": "kbddpg",
@@ -301,10 +302,11 @@ def test_multirun_sweep_on_the_cluster_launchers_run_locally(tmp_path, launcher)
 
 def test_bad_checkpoints_are_refused(tmp_path):
     from uav_torchrl.algos import load_checkpoint, save_checkpoint
-    from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT
+    from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT, CONFIG_SECTIONS, POLICY_KEYS, RESUME_KEYS
 
     good = tmp_path / "c.pt"
-    save_checkpoint(good, {"format": CHECKPOINT_FORMAT, "algo": "ddpg", "rows": []})
+    fields = {**dict.fromkeys(POLICY_KEYS + RESUME_KEYS), "config": dict.fromkeys(CONFIG_SECTIONS)}
+    save_checkpoint(good, {**fields, "format": CHECKPOINT_FORMAT, "algo": "ddpg", "rows": []})
     assert load_checkpoint(good, "ddpg")["algo"] == "ddpg"
     with pytest.raises(ValueError, match="not 'kbddpg'"):
         load_checkpoint(good, "kbddpg")

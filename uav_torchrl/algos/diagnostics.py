@@ -6,7 +6,7 @@ states it visits: the critic's accuracy against the discounted Monte-Carlo retur
 actor training began from, KbDDPG: its compiled prior, whatever ``algo.prior`` is; without one the paper's
 clip(phi_g - k_p phi_o)) (mean |pi - pi0|, overall and in free flight), and the share of
 states where the action bound zeroes the actor's gradient. The per-update counterparts (actor
-gradient norm, blocked share, mean Q) are logged by ``uav_torchrl.train.update``.
+gradient norm, blocked share, mean Q) are logged by ``uav_torchrl.training.update.update``.
 """
 
 from __future__ import annotations

@@ -38,7 +38,7 @@ def diagnose(
     from uav_torchrl.algos.diagnostics import action_gradient_check, held_out_diagnostics
     from uav_torchrl.algos.factory import make_algo_loss, sync_critic
     from uav_torchrl.envs import EnvConfig
-    from uav_torchrl.train import UPDATE_DIAGNOSTICS
+    from uav_torchrl.training.update import UPDATE_DIAGNOSTICS
 
     state = load_checkpoint(checkpoint, None, key="checkpoint")
     refuse_policy_only(state, checkpoint, "checkpoint", "critic to diagnose")
