@@ -194,18 +194,21 @@ def test_alpha_sweep_takes_only_its_algorithms_checkpoints(tmp_path):
     """Fig 7 reads alpha and seed from each sweep run and skips runs of another algorithm or another seed."""
     from omegaconf import OmegaConf
 
-    from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT
+    from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT, CONFIG_SECTIONS, POLICY_KEYS, RESUME_KEYS
     from uav_torchrl.experiments.fig7_alpha import checkpoints
+
+    def ckpt(algo: str, alpha: float) -> dict:  # every field a checkpoint must have, None where this test needs none
+        config = {**dict.fromkeys(CONFIG_SECTIONS), "env": {"alpha": alpha}}
+        return {**dict.fromkeys(POLICY_KEYS + RESUME_KEYS), "format": CHECKPOINT_FORMAT, "algo": algo, "config": config}
 
     runs = [("kbddpg", 0.015, 0, "checkpoint.pt"), ("ddpg", 0.015, 0, "checkpoint.pt")]
     runs += [("kbddpg", 0.015, 3, "policy.pt"), ("kbddpg", 0.03, 2, "policy.pt")]  # seed 3: not the profile's
     for i, (algo, alpha, seed, name) in enumerate(runs):  # policy.pt: an export_policy file (docs/data/)
         d = tmp_path / "sweep" / str(i)
         d.mkdir(parents=True)
-        state = {"format": CHECKPOINT_FORMAT, "algo": algo, "config": {"env": {"alpha": alpha}}}
-        torch.save(state, d / name)
+        torch.save(ckpt(algo, alpha), d / name)
         (d / "resolved_config.yaml").write_text(f"seed: {seed}\n")
-    torch.save({"format": CHECKPOINT_FORMAT, "algo": "kbddpg", "config": {"env": {"alpha": 0.9}}}, d / "checkpoint.pt")
+    torch.save(ckpt("kbddpg", 0.9), d / "checkpoint.pt")
     profiles = {"full": {"seeds": [0, 1, 2]}}
     cfg = {"sweep_dir": str(tmp_path / "sweep"), "algo": "kbddpg", "profile": "full", "profiles": profiles}
     cfg = OmegaConf.create(cfg)
