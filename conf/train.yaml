@@ -4,6 +4,7 @@ defaults:
   - state: default
   - algo: kbddpg
   - predict: default
+  - preset: null         # preset=paper: the paper as written (conf/preset/paper.yaml)
   - run_folder
   - _self_
 episodes: 20            # training episodes (the paper: 100); the default is a short run (the actor moves from episode 12)

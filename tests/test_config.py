@@ -20,44 +20,63 @@ def test_yaml_matches_dataclass_defaults():
     assert from_yaml == dataclasses.asdict(EnvConfig())
 
 
-S18_ENV = {"density_patch": 5, "obstacle_bearing_power": 2.0}  # the session-18 default's env keys over the paper's
-S36_ENV = {  # the session-36 default's over those
-    "k5": 5.0,
-    "coverage_patch": True,
-    "shield_horizon": 2,
-    "sweep_cue": True,
-    "sweep_regions": 1,
-    "planner_regions": 2,
+#: the keys where the default set-up differs from the paper's, group by group: each is beyond the paper
+BEYOND_THE_PAPER = {
+    "env": {
+        "k1": 0.0,
+        "k3": 0.0,
+        "sweep_cue": True,
+        "sweep_regions": 1,
+        "planner_regions": 2,
+        "density_patch": 5,
+        "coverage_patch": True,
+        "obstacle_bearing_power": 2.0,
+        "shield_horizon": 2,
+    },
+    "state": {"frame": "body", "search_flag": True},
+    "predict": {"fallback_steps": 20, "relocalise_steps": 150, "relocalise_spacing": 15.0},
+    "algo": {
+        "prior": "phi_g - 10*phi_o*target_visible*(1 - sqrt(rho_o)) + 2*phi_s",
+        "gamma": 0.9,
+        "reward_scale": 0.05,
+        "critic_activation": "relu",
+        "correction_gate": "search",
+        "prior_weight": 0.3,
+    },
 }
-S45_ENV = {"k1": 0.0, "k3": 0.0, "k5": 0.0}  # the default's (session 45) over those: tracking and collision only
 
 
-def test_default_env_and_predictor_are_the_paper_s_plus_the_study_keys():
-    """conf/env/session18.yaml = env=paper + the density patch and the weighted bearing, conf/env/session36.yaml = that
-    + the coverage reward and flags, the filter and the one-region sweep cue, conf/env/default.yaml (session 45) = that
-    with the search, loss and coverage weights 0; conf/predict/session18.yaml = predict=paper + the constant-velocity
-    fallback, default = that + the spiral; as Hydra composes them and as the experiments load them."""
-    from uav_torchrl.experiments.common import group_config
+def test_the_default_is_the_paper_plus_its_named_keys_and_preset_paper_is_the_paper():
+    """Two flat set-ups: `python -m uav_torchrl.train` (the default) and `preset=paper` (the paper as written) differ
+    exactly in the keys of BEYOND_THE_PAPER; each group file holds every key itself (no file composes another)."""
+    default, paper = _compose("train"), _compose("train", ["preset=paper"])
+    assert OmegaConf.to_container(paper.env) == dataclasses.asdict(EnvConfig())
+    for group, keys in BEYOND_THE_PAPER.items():
+        a, b = OmegaConf.to_container(default[group]), OmegaConf.to_container(paper[group])
+        assert set(a) == set(b), group
+        assert {k: v for k, v in a.items() if b[k] != v} == keys, group
+        assert all(b[k] != v for k, v in keys.items()), group
+    a, b = OmegaConf.to_container(default), OmegaConf.to_container(paper)
+    assert {k: v for k, v in a.items() if k not in BEYOND_THE_PAPER} == {
+        k: v for k, v in b.items() if k not in BEYOND_THE_PAPER
+    }
+    for group, name in (("env", "default"), ("state", "default"), ("predict", "default"), ("algo", "kbddpg")):
+        assert OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / group / f"{name}.yaml")) == OmegaConf.to_container(
+            default[group]
+        )
+    named = {"env": "paper", "state": "paper", "predict": "paper", "algo": "kbddpg_paper"}
+    assert OmegaConf.to_container(_compose("train", [f"{g}={n}" for g, n in named.items()])) == b
 
-    default, paper = _compose("train"), _compose("train", ["env=paper", "predict=paper"])
-    s18 = _compose("train", ["env=session18", "predict=session18"])
-    s36 = _compose("train", ["env=session36"])
-    env, env_paper, env_18, env_36 = (OmegaConf.to_container(c.env) for c in (default, paper, s18, s36))
-    assert env_paper == dataclasses.asdict(EnvConfig())
-    assert {k: v for k, v in env_18.items() if env_paper[k] != v} == S18_ENV
-    assert {k: v for k, v in env_36.items() if env_paper[k] != v} == S18_ENV | S36_ENV
-    assert {k: v for k, v in env.items() if env_36[k] != v} == S45_ENV
-    beyond = {k: v for k, v in (S18_ENV | S36_ENV | S45_ENV).items() if env_paper[k] != v}  # k5 is the paper's 0 again
-    assert {k: v for k, v in env.items() if env_paper[k] != v} == beyond and "k5" not in beyond
-    pred, pred_paper, pred_18 = (OmegaConf.to_container(c.predict) for c in (default, paper, s18))
-    assert {k: v for k, v in pred_18.items() if pred_paper[k] != v} == {"fallback_steps": 20}
-    spiral = {"relocalise_steps": 150, "relocalise_spacing": 15.0}
-    assert {k: v for k, v in pred.items() if pred_paper[k] != v} == {"fallback_steps": 20} | spiral
-    assert pred_paper["fallback_steps"] == 0
-    groups = [("env", "default", env), ("env", "paper", env_paper), ("env", "session18", env_18)]
-    groups += [("env", "session36", env_36), ("predict", "default", pred), ("predict", "session18", pred_18)]
-    for group, name, composed in groups:
-        assert OmegaConf.to_container(group_config(group, name)) == composed
+
+def test_no_config_composes_another_of_its_group_or_is_named_for_a_time():
+    import re
+
+    for path in sorted((ROOT / "conf").glob("*/*.yaml")):
+        cfg = OmegaConf.load(path)
+        parents = [str(p) for p in cfg.get("defaults", []) if isinstance(p, str)]
+        assert not [p for p in parents if (path.parent / f"{p}.yaml").exists()], path
+        if path.parent.name != "experiments":  # (named for the paper's figures)
+            assert not re.search(r"\d", path.stem), path  # a time or version (a date, a run number, v1) has digits
 
 
 def test_table1_defaults():
@@ -139,7 +158,7 @@ def test_every_algo_yaml_key_has_a_check():
 
     root = Path(__file__).resolve().parent.parent / "conf" / "algo"
     seen = set()
-    for path in sorted(root.glob("*.yaml")):  # as Hydra composes each (kbddpg.yaml is kbddpg_s18.yaml + 2 keys)
+    for path in sorted(root.glob("*.yaml")):
         cfg = OmegaConf.to_container(OmegaConf.merge(group_config("algo", path.stem), {"seed": 0}), resolve=True)
         validate_algo(cfg)  # the shipped configs pass
         seen |= set(cfg)
@@ -272,218 +291,22 @@ def test_bad_experiment_keys_are_named(name, key, value):
         validate_experiment(_compose(name, **{key: value}))
 
 
-#: the defaults of sessions 2-17, on which every earlier command (the presets' included) was written and measured
-V1 = ["env=paper", "predict=paper", "state=session18", "algo=kbddpg_v1"]
-
-
-S18 = ["env=session18", "state=session18", "predict=session18", "algo=kbddpg_s18"]
-
-
-def test_the_session18_default_is_the_session_13_arm():
-    """The default of sessions 18-35 (`+preset=session18_default`, or its four groups) composes exactly to the
-    eleventh round's arm on the old defaults: its measured numbers (docs/learning.md) are that default's."""
-    arm = [*V1, "+preset=density_fallback_bearing", "algo.prior_weight=0.3", "algo.correction_gate=target_or_obstacle"]
-    default, old, v1 = _compose("train", ["+preset=session18_default"]), _compose("train", arm), _compose("train", V1)
-    assert OmegaConf.to_container(default) == OmegaConf.to_container(old)
-    assert OmegaConf.to_container(default) == OmegaConf.to_container(_compose("train", S18))
-    assert (v1.algo.gamma, v1.algo.prior_weight, v1.algo.correction_gate, v1.env.density_patch) == (0.99, 1, "none", 0)
-    new = (default.algo.gamma, default.algo.prior_weight, default.algo.correction_gate)
-    assert new == (0.9, 0.3, "target_or_obstacle")
-
-
-@pytest.mark.parametrize("algo", ["ddpg", "ddpgfd", "kan_ddpg"])
-def test_the_session18_default_keeps_a_baseline_named_on_the_command_line(algo):
-    """`algo=A +preset=session18_default` trains baseline A (its own algo keys) in the session-18 env, state and
-    predictor: the command line's algo wins over the preset's KbDDPG."""
-    from uav_torchrl.train import validate
-
-    cfg = _compose("train", [f"algo={algo}", "+preset=session18_default"])
-    validate(cfg)
-    plain = _compose("train", [f"algo={algo}", "env=session18", "state=session18", "predict=session18"])
-    assert OmegaConf.to_container(cfg) == OmegaConf.to_container(plain)
-    assert cfg.algo.name == algo and cfg.env.k5 == 0.0
-
-
-def test_the_session36_default_is_the_sweep_learned_tracking_arm():
-    """The default of sessions 36-44 (`+preset=sweep_learned_tracking`, 5 seeds in docs/learning.md) trains in
-    env=session36 and differs from the session-18 default by the study's keys only."""
-    from uav_torchrl.train import validate
-
-    arm = _compose("train", ["+preset=sweep_learned_tracking"])
-    validate(arm)
-    assert OmegaConf.to_container(arm.env) == OmegaConf.to_container(_compose("train", ["env=session36"]).env)
-    old = OmegaConf.to_container(_compose("train", ["+preset=session18_default"]))
-    new = OmegaConf.to_container(arm)
-    changed = {f"{g}.{k}": v for g in new if isinstance(new[g], dict) for k, v in new[g].items() if old[g][k] != v}
-    prior = "phi_g - 10*phi_o*target_visible*(1 - sqrt(rho_o)) + 2*phi_s"
-    assert changed == {f"env.{k}": v for k, v in S36_ENV.items()} | {
-        "predict.relocalise_steps": 150,
-        "predict.relocalise_spacing": 15.0,
-        "state.search_flag": True,
-        "algo.prior": prior,
-        "algo.correction_gate": "search",
-    }
-    assert {k: v for k, v in new.items() if not isinstance(v, dict)} == {
-        k: v for k, v in old.items() if not isinstance(v, dict)
-    }
-
-
-def test_the_default_is_the_tracking_reward_arm():
-    """The default since session 45 composes exactly to +preset=tracking_reward (5 seeds in docs/learning.md): the
-    session-36 default with the search, loss and coverage weights 0, and nothing else."""
-    from uav_torchrl.train import validate
-
-    default = _compose("train")
-    validate(default)
-    assert OmegaConf.to_container(default) == OmegaConf.to_container(_compose("train", ["+preset=tracking_reward"]))
-    old = OmegaConf.to_container(_compose("train", ["+preset=sweep_learned_tracking"]))
-    new = OmegaConf.to_container(default)
-    changed = {f"{g}.{k}": v for g in new if isinstance(new[g], dict) for k, v in new[g].items() if old[g][k] != v}
-    assert changed == {f"env.{k}": v for k, v in S45_ENV.items()}
-    assert {k: v for k, v in new.items() if not isinstance(v, dict)} == {
-        k: v for k, v in old.items() if not isinstance(v, dict)
-    }
-
-
 @pytest.mark.parametrize("algo", ["ddpg", "ddpgfd", "kan_ddpg"])
 def test_baselines_share_the_default_s_generic_changes(algo):
-    """The baselines train in the same env / predictor with the same discount as the default KbDDPG (issue 12)."""
+    """The baselines train in the same env / predictor with the same discount as the default KbDDPG."""
     kb, other = _compose("train"), _compose("train", [f"algo={algo}"])
     assert other.env == kb.env and other.predict == kb.predict
     assert (other.algo.gamma, other.algo.reward_scale, other.algo.critic_activation) == (0.9, 0.05, "relu")
 
 
-def test_density_search_preset_sets_its_two_keys_over_the_defaults():
-    from uav_torchrl.train import validate
-
-    plain, preset = _compose("train", V1), _compose("train", [*V1, "+preset=density_search"])
-    paper = _compose("train", [*V1, "+preset=density_search", "algo=kbddpg_paper"])
-    assert (plain.env.density_patch, plain.algo.gamma) == (0, 0.99)
-    assert (preset.env.density_patch, preset.algo.gamma) == (5, 0.9)
-    assert paper.algo.gamma == 0.9 and paper.algo.name == "kbddpg"  # the preset applies over any algo
-    validate(preset)
-    rest = {k: v for k, v in OmegaConf.to_container(preset).items() if k not in ("env", "algo")}
-    assert rest == {k: v for k, v in OmegaConf.to_container(plain).items() if k not in ("env", "algo")}
-
-
-PRESETS = {  # conf/preset: each sets exactly these keys over the defaults they were written on (V1)
-    "density_fallback": {"env.density_patch": 5, "algo.gamma": 0.9, "predict.fallback_steps": 20},
-    "density_fallback_bearing": {
-        "env.density_patch": 5,
-        "env.obstacle_bearing_power": 2.0,
-        "algo.gamma": 0.9,
-        "predict.fallback_steps": 20,
-    },
-}
-
-
-@pytest.mark.parametrize("name", sorted(PRESETS))
-def test_fallback_presets_set_exactly_their_keys_over_the_defaults(name):
-    from uav_torchrl.train import validate
-
-    plain, preset = _compose("train", V1), _compose("train", [*V1, f"+preset={name}"])
-    validate(preset)
-    a, b = OmegaConf.to_container(plain), OmegaConf.to_container(preset)
-    for dotted, value in PRESETS[name].items():
-        group, key = dotted.split(".")
-        assert a[group][key] != value  # the preset changes it ...
-        a[group][key] = value
-    assert a == b  # ... and nothing else
-
-
-def test_coverage_reward_preset_sets_its_two_keys_over_the_default():
-    """+preset=coverage_reward (session 23) is the session-18 default with env.k5=5 and env.coverage_patch=true, the arm
-    trained as `seed=S env.k5=5 env.coverage_patch=true` in docs/learning.md, and nothing else."""
-    from uav_torchrl.train import validate
-
-    plain, preset = _compose("train", ["+preset=session18_default"]), _compose("train", ["+preset=coverage_reward"])
-    validate(preset)
-    assert OmegaConf.to_container(preset) == OmegaConf.to_container(
-        _compose("train", ["+preset=session18_default", "env.k5=5.0", "env.coverage_patch=true"])
-    )
-    assert (plain.env.k5, plain.env.coverage_patch) == (0.0, False)
-    assert (preset.env.k5, preset.env.coverage_patch) == (5.0, True)
-
-
-def test_coverage_pursuit_preset_is_coverage_reward_with_the_filter_and_the_pursuit_prior():
-    """+preset=coverage_pursuit (session 32) is the arm trained as `+preset=coverage_reward env.shield_horizon=2
-    "algo.prior='phi_g-10*phi_o+10*phi_o*target_visible*sqrt(rho_o)'"` in docs/learning.md, and nothing else."""
-    from uav_torchrl.train import validate
-
-    preset = _compose("train", ["+preset=coverage_pursuit"])
-    validate(preset)
-    prior = "phi_g - 10*phi_o + 10*phi_o*target_visible*sqrt(rho_o)"
-    assert OmegaConf.to_container(preset) == OmegaConf.to_container(
-        _compose("train", ["+preset=coverage_reward", "env.shield_horizon=2", f"algo.prior='{prior}'"])
-    )
-    assert (preset.env.k5, preset.env.coverage_patch, preset.env.shield_horizon) == (5.0, True, 2)
-    assert preset.algo.prior == prior != _compose("train").algo.prior
-
-
-def test_coverage_relocalise_preset_is_coverage_pursuit_with_the_spiral():
-    """+preset=coverage_relocalise (session 33) is `+preset=coverage_pursuit predict.relocalise_steps=150
-    predict.relocalise_spacing=15.0` of docs/learning.md, and nothing else."""
-    from uav_torchrl.train import validate
-
-    preset = _compose("train", ["+preset=coverage_relocalise"])
-    validate(preset)
-    assert OmegaConf.to_container(preset) == OmegaConf.to_container(
-        _compose(
-            "train",
-            ["+preset=coverage_pursuit", "predict.relocalise_steps=150", "predict.relocalise_spacing=15.0"],
-        )
-    )
-    assert (preset.predict.relocalise_steps, preset.env.shield_horizon) == (150, 2)
-    assert _compose("train", ["+preset=session18_default"]).predict.relocalise_steps == 0
-
-
-def test_sweep_relocalise_preset_is_the_trained_arm_of_session_34():
-    """+preset=sweep_relocalise (session 34) is the arm trained in docs/learning.md as `+preset=coverage_relocalise
-    env.sweep_cue=true env.sweep_regions=1 "algo.prior='phi_g - 10*phi_o*target_visible*(1 - sqrt(rho_o)) +
-    2*phi_s'" state.search_flag=true algo.correction_gate=target_obstacle_search`, and nothing else."""
-    from uav_torchrl.train import validate
-
-    preset = _compose("train", ["+preset=sweep_relocalise"])
-    validate(preset)
-    prior = "phi_g - 10*phi_o*target_visible*(1 - sqrt(rho_o)) + 2*phi_s"
-    arm = [
-        "+preset=coverage_relocalise",
-        "env.sweep_cue=true",
-        "env.sweep_regions=1",
-        f"algo.prior='{prior}'",
-        "state.search_flag=true",
-        "algo.correction_gate=target_obstacle_search",
-    ]
-    assert OmegaConf.to_container(preset) == OmegaConf.to_container(_compose("train", arm))
-    assert (preset.env.sweep_regions, preset.algo.correction_gate) == (1, "target_obstacle_search")
-    assert _compose("train", ["+preset=session18_default"]).env.sweep_regions == 2
-
-
-def test_sweep_learned_tracking_preset_is_sweep_relocalise_with_the_search_gate():
-    """+preset=sweep_learned_tracking (session 36) is the arm trained in docs/learning.md as `+preset=sweep_relocalise
-    algo.correction_gate=search`, and nothing else."""
-    from uav_torchrl.train import validate
-
-    preset = _compose("train", ["+preset=sweep_learned_tracking"])
-    validate(preset)
-    arm = _compose("train", ["+preset=sweep_relocalise", "algo.correction_gate=search", "env.planner_regions=2"])
-    assert OmegaConf.to_container(preset) == OmegaConf.to_container(arm)
-    held = _compose("train", ["+preset=sweep_relocalise"])
-    assert preset.algo.correction_gate == "search" != held.algo.correction_gate
-
-
-def test_tracking_reward_preset_is_the_default_arm_with_only_the_tracking_and_collision_terms():
-    """+preset=tracking_reward (session 44) is the arm trained in docs/learning.md as `env.k1=0 env.k3=0 env.k5=0` on
-    +preset=sweep_learned_tracking, and nothing else; its reward terms are then tracking and collision only."""
+def test_the_default_reward_pays_only_tracking_and_collision():
+    """The default env's reward is r2 + r4 (k1 = k3 = k5 = 0): stepped, it is k2 x visible - k4 x collision."""
     from uav_torchrl.envs.search_track_env import REWARD_TERMS
     from uav_torchrl.train import validate
 
-    preset = _compose("train", ["+preset=tracking_reward"])
+    preset = _compose("train")
     validate(preset)
-    arm = _compose("train", ["+preset=sweep_learned_tracking", "env.k1=0.0", "env.k3=0.0", "env.k5=0.0"])
-    assert OmegaConf.to_container(preset) == OmegaConf.to_container(arm)
-    base = _compose("train", ["+preset=sweep_learned_tracking"])
-    assert (base.env.k1, base.env.k3, base.env.k5) == (200.0, 25.0, 5.0)
+    assert (preset.env.k1, preset.env.k3, preset.env.k5) == (0.0, 0.0, 0.0)
     env = UAVSearchTrackEnv(preset.env, num_envs=8, seed=3)  # stepped: the reward is k2 x visible - k4 x collision
     torch.manual_seed(0)  # rand_action draws from the global generator
     nxt = env.rollout(150, break_when_any_done=False)["next"]  # random turn rates, finished worlds reset

@@ -16,8 +16,8 @@ def test_untrained_kbddpg_actor_reads_back_as_the_prior(tmp_path):
     from uav_torchrl.explain import explain
 
     (tmp_path / "run").mkdir()
-    # the session-18 KbDDPG (prior phi_g - 10 phi_o); the default's gate opens only after a first sighting
-    assert run_module("uav_torchrl.train", "+preset=session18_default", *SHORT, cwd=tmp_path / "run").returncode == 0
+    # the paper's KbDDPG (prior phi_g - 10 phi_o); the default's gate opens only after a first sighting
+    assert run_module("uav_torchrl.train", "preset=paper", *SHORT, cwd=tmp_path / "run").returncode == 0
     out, ckpt = tmp_path / "explain", str(tmp_path / "run" / "checkpoint.pt")
     result = explain(ckpt, EnvConfig(max_steps=60), episodes=2, fit_worlds=1, out=out)
     phi_g, phi_o = sympy.symbols("phi_g phi_o")
@@ -48,8 +48,13 @@ def test_gated_actor_survives_its_checkpoint_and_explains_with_its_gate(tmp_path
     from uav_torchrl.explain import explain
 
     (tmp_path / "run").mkdir()
-    train = ["algo=kbddpg_s18", "algo.correction_gate=target", "algo.actor_delay_frames=0", "batch_size=16"]
-    train += ["env=paper", "predict=paper", "state=session18"]  # the 30-column state whose flag columns the test sets
+    train = [
+        "algo.prior='phi_g - 10*phi_o'",
+        "algo.correction_gate=target",
+        "algo.actor_delay_frames=0",
+        "batch_size=16",
+    ]
+    train += ["env=paper", "predict=paper", "state.search_flag=false"]  # the 30-column state whose flags the test sets
     short = ["episodes=1", "env.max_steps=40", "warmup_frames=16", "final_eval_episodes=0", "eval_every=0"]
     assert run_module("uav_torchrl.train", *train, *short, cwd=tmp_path / "run").returncode == 0
     ckpt = str(tmp_path / "run" / "checkpoint.pt")
@@ -122,7 +127,7 @@ def test_correction_map_reads_the_prior_from_the_window_columns_not_the_width(tm
 
 
 def test_correction_map_of_a_kbddpg_actor_is_measured_from_its_own_compiled_prior():
-    """A sweep prior's 2*phi_s is the start, not learned correction (session 31: it was measured from the paper's)."""
+    """A sweep prior's 2*phi_s is the start, not learned correction (it was measured from the paper's)."""
     import torch
     from test_train import ALGO
 

@@ -64,11 +64,15 @@ def test_hold_prior_gates_a_trained_checkpoint_at_evaluation(tmp_path):
     short = ["episodes=1", "env.max_steps=40", "warmup_frames=16", "final_eval_episodes=0", "eval_every=0"]
     for algo in ("kbddpg", "ddpg"):
         (tmp_path / algo).mkdir()
-        extra = ["env=paper", "predict=paper", "state=session18"]  # the 30 state columns of the session-18 state
+        extra = [
+            "env=paper",
+            "predict=paper",
+            "state.search_flag=false",
+        ]  # the 30 state columns of the body-frame state
         extra += ["algo.actor_delay_frames=0", "batch_size=16"]
         extra += ["algo.correction_gate=none"] if algo == "kbddpg" else []  # trained ungated: hold_prior adds the gate
-        name = "kbddpg_s18" if algo == "kbddpg" else algo  # the session-18 KbDDPG: its prior reads the 30 columns
-        assert run_module("uav_torchrl.train", f"algo={name}", *extra, *short, cwd=tmp_path / algo).returncode == 0
+        extra += ["algo.prior='phi_g - 10*phi_o'"] if algo == "kbddpg" else []  # a prior the 30 columns can feed
+        assert run_module("uav_torchrl.train", f"algo={algo}", *extra, *short, cwd=tmp_path / algo).returncode == 0
     ck = str(tmp_path / "kbddpg" / "checkpoint.pt")
     agent = agent_from_checkpoint(ck, EnvConfig(max_steps=60), hold_prior=5)
     assert agent.state_config["flag_hold"] == 5

@@ -143,8 +143,7 @@ def test_state_yaml_matches_defaults():
     from uav_torchrl.transforms import STATE_DEFAULTS
 
     path = Path(__file__).resolve().parent.parent / "conf" / "state" / "default.yaml"
-    # session 36: the default is session18.yaml with the search flag, as Hydra composes it
+    # the default is STATE_DEFAULTS with the search flag
     assert OmegaConf.to_container(group_config("state", "default")) == {**STATE_DEFAULTS, "search_flag": True}
-    assert OmegaConf.to_container(OmegaConf.load(path.with_name("session18.yaml"))) == STATE_DEFAULTS
     paper = OmegaConf.to_container(OmegaConf.load(path.with_name("paper.yaml")))
     assert paper == {**STATE_DEFAULTS, "frame": "world"}

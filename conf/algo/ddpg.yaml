@@ -4,15 +4,15 @@ actor_cells: [256, 256]
 lr_actor: 5.0e-4
 lr_critic: 2.0e-3
 betas: [0.9, 0.999]
-gamma: 0.9                  # generic change of the issue 12 study (session 5), as for KbDDPG (Table 1: 0.99)
+gamma: 0.9                  # beyond the paper, as for the default KbDDPG (Table 1: 0.99)
 tau: 0.005
 critic_cells: [512, 512]
 sigma_init: 0.3
 sigma_end: 0.05
 annealing_steps: 20000
 actor_delay_frames: 0        # critic-only updates for this many frames after warm-up
-reward_scale: 0.05           # generic change of the issue 12 study, as for KbDDPG (paper 1.0)
-critic_activation: relu      # generic change of the issue 12 study, as for KbDDPG (before: tanh)
+reward_scale: 0.05           # beyond the paper, as for the default KbDDPG (the paper: 1.0)
+critic_activation: relu      # beyond the paper, as for the default KbDDPG (the paper set-up: tanh)
 critic_layer_norm: false     # LayerNorm after each critic hidden layer
 critic_privileged: false     # beyond the paper: the critic also reads privileged_obs (needs env.privileged_blocks > 0); the actor never does
 loss: ddpg                   # ddpg (the paper: TorchRL DDPGLoss) | td3 (TorchRL TD3Loss: two critics, smoothed target; beyond the paper)

@@ -7,7 +7,7 @@ spline_grid: unit            # unit: pykan's [-1, 1] grid for every input (the p
 lr_actor: 5.0e-4            # Table 1 l_a
 lr_critic: 2.0e-3           # Table 1 l_c
 betas: [0.9, 0.999]         # Table 1 Adam beta
-gamma: 0.9                  # generic change of the issue 12 study (session 5), as for KbDDPG (Table 1: 0.99)
+gamma: 0.9                  # beyond the paper, as for the default KbDDPG (Table 1: 0.99)
 tau: 0.005                  # Table 1 soft update
 critic_cells: [512, 512]    # Sec 4.1: 512 hidden units
 sigma_init: 0.3             # Gaussian exploration noise, annealed
@@ -15,8 +15,8 @@ sigma_end: 0.05
 annealing_steps: 20000
 actor_delay_frames: 0        # critic-only updates for this many frames after warm-up
 seed: ${seed}               # KAN / spline initialisation seed: the run seed
-reward_scale: 0.05           # generic change of the issue 12 study, as for KbDDPG (paper 1.0)
-critic_activation: relu      # generic change of the issue 12 study, as for KbDDPG (before: tanh)
+reward_scale: 0.05           # beyond the paper, as for the default KbDDPG (the paper: 1.0)
+critic_activation: relu      # beyond the paper, as for the default KbDDPG (the paper set-up: tanh)
 critic_layer_norm: false     # LayerNorm after each critic hidden layer
 critic_privileged: false     # beyond the paper: the critic also reads privileged_obs (needs env.privileged_blocks > 0); the actor never does
 action_bound: clamp          # clamp: zero actor gradient outside [-omega_max, omega_max] | inward: passes it where it points back in

@@ -1,6 +1,5 @@
-# KbDDPG as the paper states it (Sec 3.5, Table 1), kept runnable beside the improved default
-# (conf/algo/kbddpg.yaml): python -m uav_torchrl.train algo=kbddpg_paper state=paper env=paper predict=paper. The 5,000-frame actor
-# delay is not in the paper; it was our default before issue 12 and stays here so earlier numbers reproduce.
+# KbDDPG as the paper states it (Sec 3.5, Table 1): the paper set-up (python -m uav_torchrl.train preset=paper).
+# One choice is ours where the paper is silent: critic-only updates for the first 5,000 frames after the warm-up.
 name: kbddpg
 prior: "phi_g - 10*phi_o"   # Sec 4.1 prior over policy_observation entries (k_p = 10)
 extra_nodes: 2              # Sec 4.1: KAN nodes added after embedding the prior

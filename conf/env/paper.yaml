@@ -10,8 +10,8 @@ k1: 200.0               # Table 1: search reward r1 = k1 * (H_t - H_{t-1})
 k2: 5.0                 # Table 1: tracking reward r2 = k2 while the target is observed
 k3: 25.0                # Table 1: loss penalty r3 = -k3 on the step the target is lost
 k4: 200.0               # Table 1: collision penalty r4 = -k4 (leaving the map or entering an obstacle)
-k5: 0.0                 # beyond the paper (session 22): coverage reward r5 = k5 * cells first seen this step / (2 R v dt); 0 = the paper
-k6: 0.0                 # beyond the paper (session 29, needs sweep_cue): r6 = k6 * approach to the sweep cue's waypoint / (v dt), target out of view; 0 = the paper
+k5: 0.0                 # beyond the paper: coverage reward r5 = k5 * cells first seen this step / (2 R v dt); 0 = the paper
+k6: 0.0                 # beyond the paper (needs sweep_cue): r6 = k6 * approach to the sweep cue's waypoint / (v dt), target out of view; 0 = the paper
 history_length: 100     # Sec 4.1: UAV positions kept for the state extractor (uav_history)
 dt: 1.0                 # integration step of both unicycle models (paper leaves it open)
 action_accel: false     # true: action = (omega, a), v_{t+1} = v_t + a dt (the paper's full model)
@@ -38,24 +38,24 @@ target_p_l: 0.9         # p_l: probability of keeping the current control (other
 target_lookahead: 4.0   # velocity-obstacle horizon: the target keeps this free distance ahead (cells)
 compile_fov: false       # torch.compile the per-step FOV kernel: ~1.5x faster steps after ~20 s compiling
 map_bank: 0              # > 0: draw this many maps (obstacles, occlusions) once and reuse them on resets: cheaper resets, fewer maps; not with the evaluation suite
-# beyond the paper (issue 12, docs/learning.md): a search cue from the information density; 0 = off (the paper)
+# beyond the paper: a search cue from the information density; 0 = off (the paper)
 search_block: 0          # > 0: emit search_obs = bearing phi_s to the least-visited block of this side (cells)
 search_distance_weight: 0.3  # block score: mean density / uniform + this * distance / size
-search_score: density    # beyond the paper (session 28): unseen = score a block by its seen-ever share instead of its density
-sweep_cue: false         # beyond the paper (session 16): true = emit search_obs as the bearing phi_s to the coverage planner's current waypoint
-sweep_until: always      # with sweep_cue (session 17): first_sighting = the cue is 0 once the target has been seen this episode
-sweep_from_step: 0       # with sweep_cue (session 22): T > 0 = the cue is 0 before step T, the sweep restarts at step T
-sweep_skip_covered: 0.0  # with sweep_cue (session 22): q > 0 = the cursor skips waypoints whose lanes' sample points are >= q covered
-sweep_regions: 2         # session 34: sub-regions per side of the sweep, the cue's and the coverage planner's (2 as before; 1 = one serpentine over the whole map)
-planner_regions: 0       # session 36: the coverage planner's sub-regions per side instead of sweep_regions (0: follow sweep_regions)
+search_score: density    # beyond the paper: unseen = score a block by its seen-ever share instead of its density
+sweep_cue: false         # beyond the paper: true = emit search_obs as the bearing phi_s to the coverage planner's current waypoint
+sweep_until: always      # with sweep_cue: first_sighting = the cue is 0 once the target has been seen this episode
+sweep_from_step: 0       # with sweep_cue: T > 0 = the cue is 0 before step T, the sweep restarts at step T
+sweep_skip_covered: 0.0  # with sweep_cue: q > 0 = the cursor skips waypoints whose lanes' sample points are >= q covered
+sweep_regions: 2         # sub-regions per side of the sweep, the cue's and the coverage planner's (1 = one serpentine over the whole map)
+planner_regions: 0       # the coverage planner's sub-regions per side instead of sweep_regions (0: follow sweep_regions)
 privileged_blocks: 0      # > 0 (beyond the paper): emit privileged_obs for an asymmetric critic (algo.critic_privileged)
-privileged_coverage: false  # session 25: privileged_obs also carries each block's share of never-seen cells (needs privileged_blocks)
-# beyond the paper (issue 12, session 5): the local information density in the actor's state; 0 = off (the paper)
+privileged_coverage: false  # privileged_obs also carries each block's share of never-seen cells (needs privileged_blocks)
+# beyond the paper: the local information density in the actor's state; 0 = off (the paper)
 density_patch: 0          # K > 0: emit density_obs, Phi * A / (1 + Phi * A) on a K x K body-frame grid; state entries d_0 ..
 density_patch_span: 2.0   # the grid spans +- this many FOV radii ahead/behind and left/right
-coverage_patch: false     # session 22: density_obs also carries the K x K seen-ever flags of the same grid (1 seen, off-map or obstacle)
-# beyond the paper (issue 12, session 8): phi_o to the d^-p weighted mean of the obstacle cells within R (no flip in a corner)
+coverage_patch: false     # density_obs also carries the K x K seen-ever flags of the same grid (1 seen, off-map or obstacle)
+# beyond the paper: phi_o to the d^-p weighted mean of the obstacle cells within R (no flip in a corner)
 obstacle_bearing_power: 0.0  # 0 = the paper: phi_o is the bearing of the nearest obstacle cell
-# beyond the paper (issue 12, session 24): a safety filter on the heading rate; 0 = off (the paper)
+# beyond the paper: a safety filter on the heading rate; 0 = off (the paper)
 shield_horizon: 0         # H > 0: fly the nearest rate whose constant-rate arc stays clear of obstacles and the border for H steps (H v dt <= fov_radius)
 shield_rates: 11          # with shield_horizon: candidate rates evenly spread over [-omega_max, omega_max], beside the commanded one

@@ -13,5 +13,5 @@ refit_every: 10      # finished episodes between refits
 accel_window: 7      # positions per least-squares quadratic giving one observed acceleration (3 = raw 2nd difference)
 velocity_window: 4   # positions per least-squares line giving the start velocity of a prediction
 fallback_steps: 0    # beyond the paper: a loss the GP cannot plan (short track, unfitted GP) is predicted this many steps at constant velocity (0 = paper: search)
-relocalise_steps: 0  # beyond the paper (session 33): a prediction that ends unseen hands over to an outward spiral round its last point, flown as a prediction for up to this many steps (0 = paper: search)
+relocalise_steps: 0  # beyond the paper: a prediction that ends unseen hands over to an outward spiral round its last point, flown as a prediction for up to this many steps (0 = paper: search)
 relocalise_spacing: 20.0  # with relocalise_steps: cells between the spiral's rings (under 2 R, so the FOV rings overlap)

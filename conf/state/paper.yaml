@@ -1,5 +1,4 @@
-# State extraction as Sec 3.1 states it (world-frame history), for the paper-literal set-up
-# (algo=kbddpg_paper state=paper). The default (conf/state/default.yaml) uses the body frame.
+# State extraction as Sec 3.1 states it (world-frame history): the paper set-up (preset=paper).
 # State extraction (Sec 3.1): keys of uav_torchrl.transforms.make_state_transforms (STATE_DEFAULTS).
 # Table 1 gives d = 4, u = 3 and a 100-step history; the paper's state length 40 is not reachable with
 # them (12 windows of w0 = 1 use 84 of 100 points, a 13th would need 101): 12 windows, h_s of 24 values.

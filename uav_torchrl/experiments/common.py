@@ -39,16 +39,8 @@ def profile(cfg: DictConfig) -> DictConfig:
 
 
 def group_config(group: str, name: str) -> DictConfig:
-    """``conf/<group>/<name>.yaml`` as Hydra composes it, for the one form our group configs use: a ``defaults``
-    list of other options of the same group (then ``_self_``), merged in order (conf/env/default.yaml is
-    conf/env/session36.yaml plus three reward weights, which is conf/env/session18.yaml plus six keys, which is
-    conf/env/paper.yaml plus two)."""
-    cfg = OmegaConf.load(CONF / group / f"{name}.yaml")
-    parents = [str(p) for p in cfg.pop("defaults", [])]
-    if parents and parents[-1] != "_self_" or parents.count("_self_") > 1:
-        raise ValueError(f"conf/{group}/{name}.yaml: its defaults list must end with _self_ (got {parents})")
-    bases = [group_config(group, p) for p in parents if p != "_self_"]
-    return OmegaConf.merge(*bases, cfg) if bases else cfg
+    """``conf/<group>/<name>.yaml``: every group option is one flat file holding all its keys."""
+    return OmegaConf.load(CONF / group / f"{name}.yaml")
 
 
 def train_config(algo: str, env: Mapping[str, Any] | DictConfig, **overrides: Any) -> DictConfig:

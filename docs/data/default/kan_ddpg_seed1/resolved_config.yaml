@@ -5,11 +5,11 @@ env:
   fov_radius: 12.0
   alpha: 0.015
   max_steps: 500
-  k1: 200.0
+  k1: 0.0
   k2: 5.0
-  k3: 25.0
+  k3: 0.0
   k4: 200.0
-  k5: 5.0
+  k5: 0.0
   k6: 0.0
   history_length: 100
   dt: 1.0
@@ -138,7 +138,7 @@ adam: fused
 buffer_size: 100000
 warmup_frames: 500
 checkpoint_every: 10
-resume: null
+resume: /work/main/outputs/s46/resume/kan_ddpg_1_checkpoint.pt
 use_predictor: true
 eval_every: 5
 eval_episodes: 16

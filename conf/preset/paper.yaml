@@ -1,0 +1,8 @@
+# @package _global_
+# The paper as written (Table 1, Sec 3.1's state, Sec 3.3's predictor, Sec 3.5's KbDDPG with the prior phi_g - 10*phi_o,
+# Sec 3.2's reward): python -m uav_torchrl.train preset=paper. Every key beyond the paper is off.
+defaults:
+  - override /env: paper
+  - override /state: paper
+  - override /predict: paper
+  - override /algo: kbddpg_paper
