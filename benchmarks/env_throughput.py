@@ -8,7 +8,7 @@ action collides often, so resets are frequent). Prints the per-step cost ratio s
 
 ``--reference`` also times ``reference_env.LiteralEnv`` (one world in numpy, the paper's formulas literally:
 full-map density update and entropy sum every step) on default maps in the same run and prints the batched
-env's throughput at 1024 worlds as a multiple of it (issue 13 targets: >= 20x step only, >= 15x with resets),
+env's throughput at 1024 worlds as a multiple of it (targets: >= 20x step only, >= 15x with resets),
 with resets also for ``env.map_bank`` (``--map-bank``, default 256: maps drawn once, reused on resets).
 ``--bearing-power P`` times ``env.obstacle_bearing_power=P`` beside the nearest-cell bearing (1024 worlds).
 ``--shield H`` times the safety filter ``env.shield_horizon=H`` beside no filter (1024 worlds, step only).
@@ -114,7 +114,7 @@ def main() -> None:
         weighted = steps_per_second(1024, 125, args.steps, reset=False, obstacle_bearing_power=args.bearing_power)
         print(f"\nenv.obstacle_bearing_power={args.bearing_power:g}, num_envs=1024 size=125, step only:")
         print(f"  nearest cell {plain:,.0f}  weighted {weighted:,.0f} env-steps/s  ratio {weighted / plain:.2f}")
-    if args.shield > 0:  # the safety filter on the heading rate (beyond the paper, session 24) against none
+    if args.shield > 0:  # the safety filter on the heading rate (beyond the paper) against none
         plain = steps_per_second(1024, 125, args.steps, reset=False)
         shielded = steps_per_second(1024, 125, args.steps, reset=False, shield_horizon=args.shield)
         print(f"\nenv.shield_horizon={args.shield}, num_envs=1024 size=125, step only:")

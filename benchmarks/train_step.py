@@ -6,7 +6,7 @@ each variant's time as a multiple of that floor and of a minimal hand-written pu
 the same shapes (MLP actor 256-256, ReLU critic 512-512, Adam, soft update; no TorchRL, no TensorDict).
 Variants use the shipped ``conf/algo/*.yaml`` (KbDDPG with its prior anchor stored per transition, as
 train() does) and train.yaml's ``adam: fused``; the "loop Adam" rows show torch's default CPU Adam.
-Targets (issue 13): KbDDPG no slower than the hand-written update; goal <= 1.5x the floor.
+Targets: KbDDPG no slower than the hand-written update; goal <= 1.5x the floor.
 
 Run: ``python benchmarks/train_step.py [--updates 30] [--threads N] [--pykan]``.
 """

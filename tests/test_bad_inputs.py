@@ -1,4 +1,4 @@
-"""Every key of every entry point rejects a bad value with one ValueError naming the key and value (issue 14).
+"""Every key of every entry point rejects a bad value with one ValueError naming the key and value.
 
 One table per group and per entry point's run keys; a completeness test fails when a config gains a key
 that has no bad value here. Each row goes through the entry point's own ``validate``, which runs before

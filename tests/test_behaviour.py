@@ -21,7 +21,7 @@ EVALUATIONS = {
     "eval_cpp_default": ["policy=cpp"],
     "eval_prior_paper": ["policy=prior", "env=paper"],
     "eval_cpp_paper": ["policy=cpp", "env=paper"],
-    "eval_agent_default": [f"checkpoint={ROOT / 'docs/data/tracking_reward/kbddpg_seed0/policy.pt'}"],
+    "eval_agent_default": [f"checkpoint={ROOT / 'docs/data/default/kbddpg_seed0/policy.pt'}"],
 }
 SHORT_TRAINING = ["seed=5", "episodes=4", "env.max_steps=150", "warmup_frames=150", "algo.actor_delay_frames=0"]
 TRAININGS = {

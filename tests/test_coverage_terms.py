@@ -1,4 +1,4 @@
-"""The coverage reward (``env.k5``) and the seen-ever patch (``env.coverage_patch``), beyond the paper (session 22):
+"""The coverage reward (``env.k5``) and the seen-ever patch (``env.coverage_patch``), beyond the paper:
 a reward for never-seen ground and the state entries that let the actor see where it has not been."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The local density patch (``env.density_patch``, beyond the paper; issue 12, session 5): the env's
+"""The local density patch (``env.density_patch``, beyond the paper): the env's
 ``density_obs`` by hand, its place in the policy state, and a KbDDPG start that is still the prior."""
 
 from __future__ import annotations

@@ -30,7 +30,7 @@ def anchors(page: Path) -> set[str]:
 
 def test_slug_by_hand():
     assert slug("Table 2: re-localisation (measured, `profile=full`)") == "table-2-re-localisation-measured-profilefull"
-    assert slug("Does training help? (issue 12)") == "does-training-help-issue-12"
+    assert slug("Training: does it help? (5 seeds)") == "training-does-it-help-5-seeds"
 
 
 @pytest.mark.parametrize("page", PAGES, ids=[str(p.relative_to(ROOT)) for p in PAGES])

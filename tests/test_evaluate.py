@@ -378,7 +378,7 @@ def test_relocalise_overrides_reach_the_checkpoints_predictor_and_need_one(tmp_p
 
 
 def test_planner_k_p_sets_only_the_coverage_planners_avoidance():
-    """evaluate planner_k_p (session 34): policy=cpp flies CoveragePathPlanner(k_p=planner_k_p); k_p stays the prior's
+    """evaluate planner_k_p: policy=cpp flies CoveragePathPlanner(k_p=planner_k_p); k_p stays the prior's
     and the oracle's; any other policy (or a checkpoint) is a named error rather than a silent no-op."""
     from test_config import _compose
 

@@ -35,7 +35,7 @@ def test_the_export_is_small_and_evaluates_like_the_checkpoint(trained):
     assert state["predictor"]["x"] is not None  # the GP came along (its data, not its N x N factor)
     assert {"buffer", "opt_actor", "opt_critic", "loss"}.isdisjoint(k for k, v in state.items() if v is not None)
     assert slim.stat().st_size < full.stat().st_size / 3
-    older = {**state, "predictor": {**state["predictor"], "chol": torch.eye(3)}}  # written before session 37
+    older = {**state, "predictor": {**state["predictor"], "chol": torch.eye(3)}}  # written in an older format
     assert "chol" not in policy_only(older)["predictor"]
     env = EnvConfig(size=50, max_steps=120, num_obstacles=2, num_occlusions=1)
     _, a = evaluate_policy("checkpoint", env, episodes=3, checkpoint=str(full))

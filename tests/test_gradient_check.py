@@ -1,4 +1,4 @@
-"""The action-gradient check (issue 12 diagnosis): common random numbers, the finite differences, diagnose."""
+"""The action-gradient check (why the paper's set-up cannot learn): common random numbers, finite differences."""
 
 from __future__ import annotations
 

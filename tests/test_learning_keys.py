@@ -1,4 +1,4 @@
-"""The learning fixes of issue 12, one key each, and the diagnostics that motivated them."""
+"""The learning keys beyond the paper, one key each, and the diagnostics that motivated them."""
 
 from __future__ import annotations
 
@@ -417,7 +417,7 @@ def test_fused_soft_update_equals_torchrls_soft_update(kind):
 
     from torchrl.objectives import SoftUpdate
 
-    from uav_torchrl.algos.factory import FusedSoftUpdate
+    from uav_torchrl.algos.losses import FusedSoftUpdate
 
     env = make_env(EnvConfig(max_steps=20), None, num_envs=2, seed=0)
     torch.manual_seed(0)

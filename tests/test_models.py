@@ -45,7 +45,7 @@ def test_other_priors_compile_exactly(expr):
     [
         "phi_g - 10*phi_o + 10*phi_o*target_visible",  # a multiplication node beside sum nodes
         "phi_g*phi_o*target_visible + rho_g*rho_o",  # two multiplication nodes of arity 3 and 2, no sum node
-        "phi_g - 10*phi_o + 10*phi_o*target_visible*sqrt(rho_o)",  # session 32's tracking avoidance
+        "phi_g - 10*phi_o + 10*phi_o*target_visible*sqrt(rho_o)",  # the tracking avoidance
     ],
 )
 def test_priors_with_products_compile_into_multiplication_nodes_that_lean_evaluates(expr):

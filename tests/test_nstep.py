@@ -1,4 +1,4 @@
-"""n-step transitions (algo.n_step, issue 12): sums, windows and the critic's TD target by hand."""
+"""n-step transitions (algo.n_step): sums, windows and the critic's TD target by hand."""
 
 from __future__ import annotations
 

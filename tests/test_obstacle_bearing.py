@@ -1,6 +1,6 @@
-"""``env.obstacle_bearing_power`` (beyond the paper; issue 12, session 8): phi_o to the d^-p weighted mean of
+"""``env.obstacle_bearing_power`` (beyond the paper): phi_o to the d^-p weighted mean of
 the obstacle cells within R instead of the nearest one, so that it does not flip between the two walls of a
-corner (docs/learning.md, sixth round). Checked against a plain loop over cells and a corner by hand."""
+corner (docs/study.md). Checked against a plain loop over cells and a corner by hand."""
 
 from __future__ import annotations
 

@@ -110,7 +110,7 @@ def test_gp_refuses_bad_input_and_round_trips(tmp_path):
 
 def test_gp_state_leaves_the_cholesky_factor_out_and_reloads_bit_for_bit():
     """The N x N factor is recomputed on load: the state is ~N/40 times smaller, the predictions identical,
-    and a state written with the factor (before session 37) still loads."""
+    and a state written with the factor (an older format) still loads."""
     gp = GPAccelerationPredictor(w=3, m=2, learn_iters=5).fit(torch.randn(300, 6), torch.randn(300, 4))
     state = gp.state_dict()
     assert "chol" not in state

@@ -1,4 +1,4 @@
-"""env.privileged_blocks / algo.critic_privileged (beyond the paper, issue 12): the asymmetric critic's input."""
+"""env.privileged_blocks / algo.critic_privileged (beyond the paper): the asymmetric critic's input."""
 
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ def test_privileged_obs_by_hand():
 
 
 def test_privileged_coverage_blocks_by_hand():
-    """env.privileged_coverage (session 25): after the Phi blocks, each block's share of never-seen cells."""
+    """env.privileged_coverage: after the Phi blocks, each block's share of never-seen cells."""
     env = UAVSearchTrackEnv(num_envs=2, seed=5, privileged_blocks=3, privileged_coverage=True, max_steps=60)
     plain = UAVSearchTrackEnv(num_envs=2, seed=5, privileged_blocks=3, max_steps=60)
     assert env.observation_spec[PRIVILEGED].shape[-1] == 7 + 2 * 9

@@ -1,4 +1,4 @@
-"""The search cue phi_s (``env.search_block``, beyond the paper; issue 12 negative result, docs/learning.md)."""
+"""The search cue phi_s (``env.search_block``, beyond the paper; a negative result, docs/study.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The safety filter on the heading rate (``env.shield_horizon``; beyond the paper, session 24): the commanded rate
+"""The safety filter on the heading rate (``env.shield_horizon``; beyond the paper): the commanded rate
 is flown when its constant-rate arc stays clear for H steps, else the nearest rate among those clear the longest."""
 
 from __future__ import annotations

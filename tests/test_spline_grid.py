@@ -1,4 +1,4 @@
-"""``algo.spline_grid`` (beyond the paper, issue 12): the bearings' B-spline grid on [-pi, pi] instead of [-1, 1]."""
+"""``algo.spline_grid`` (beyond the paper): the bearings' B-spline grid on [-pi, pi] instead of [-1, 1]."""
 
 from __future__ import annotations
 

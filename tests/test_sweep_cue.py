@@ -1,4 +1,4 @@
-"""The sweep cue (``env.sweep_cue``, beyond the paper, session 16): phi_s = the bearing to the coverage planner's
+"""The sweep cue (``env.sweep_cue``, beyond the paper): phi_s = the bearing to the coverage planner's
 current waypoint, so the prior ``phi_g - 10*phi_o + 2*phi_s`` searches as the planner does."""
 
 from __future__ import annotations
@@ -153,7 +153,7 @@ def test_sweep_until_is_validated():
 
 
 def test_with_sensing_noise_the_sweep_prior_and_the_planner_differ_only_at_the_range_boundary():
-    # session 31: with the default noise on (rho_o, phi_o) the obstacle flag (true distance <= R) can come with a
+    # with the default noise on (rho_o, phi_o) the obstacle flag (true distance <= R) can come with a
     # reading rho_o >= R; the prior avoids whenever the flag is up, the planner only for rho_o < avoid_range = R.
     # Those steps are the only ones where the two searches differ; with avoid_range above every reading, none.
     env = UAVSearchTrackEnv(num_envs=24, seed=7, sweep_cue=True)
@@ -197,7 +197,7 @@ def test_sweep_regions_sets_the_waypoints_of_the_cue_and_of_the_planner():
 
 
 def test_planner_regions_sets_the_planners_waypoints_and_leaves_the_cues():
-    # session 36: the default's cue sweeps one region while the paper's planner keeps its 2 x 2 sub-regions
+    # the default's cue sweeps one region while the paper's planner keeps its 2 x 2 sub-regions
     env = UAVSearchTrackEnv(num_envs=2, seed=3, sweep_cue=True, sweep_regions=1, planner_regions=2)
     size, r = env.config.size, env.config.fov_radius
     assert torch.equal(env._sweep.waypoints, coverage_waypoints(size, r, regions_per_side=1))
@@ -216,7 +216,7 @@ def test_every_sweep_key_is_evaluated_as_trained():
 
 
 def test_the_planner_without_its_avoidance_searches_as_the_sweep_prior_without_an_obstacle_term():
-    # session 34: policy=cpp planner_k_p=0 (the safety filter alone avoids) and the prior phi_g + 2 phi_s fly the same
+    # policy=cpp planner_k_p=0 (the safety filter alone avoids) and the prior phi_g + 2 phi_s fly the same
     # heading rate whenever no target is known, beside obstacles too (the cue speaks there, the prior has no phi_o)
     env = UAVSearchTrackEnv(num_envs=24, seed=7, sweep_cue=True, sweep_regions=1, shield_horizon=3)
     state_of = make_state_transforms(env.config, {"normalise": False})

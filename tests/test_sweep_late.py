@@ -1,4 +1,4 @@
-"""The late and coverage-aware sweep (``env.sweep_from_step``, ``env.sweep_skip_covered``; beyond the paper, session
+"""The late and coverage-aware sweep (``env.sweep_from_step``, ``env.sweep_skip_covered``; beyond the paper
 22): the sweep cue speaks from step T on, restarting there, and its cursor passes over waypoints already seen."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The sweep reward (``env.k6``, beyond the paper, session 29): r6 = k6 per step of full-speed approach to the
+"""The sweep reward (``env.k6``, beyond the paper): r6 = k6 per step of full-speed approach to the
 waypoint the sweep cue pointed at, paid where the target is out of view."""
 
 from __future__ import annotations

@@ -36,7 +36,7 @@ FLIP_RAD, FLIP_WINDOW, FLIP_MIN = 0.8, 4, 2
 
 class _FlipCounter:
     """Jumps of the sensed obstacle's world bearing (phi_o + heading) over the last FLIP_WINDOW steps, per world:
-    the nearest-cell bearing of the paper flips between the two walls of a corner (docs/learning.md, sixth round)."""
+    the nearest-cell bearing of the paper flips between the two walls of a corner (docs/study.md)."""
 
     def __init__(self, n: int) -> None:
         self.recent = torch.zeros((n, FLIP_WINDOW), dtype=torch.bool)

@@ -1,4 +1,4 @@
-"""Every entry point's config check in one call (issue 14): its run-key table plus each group it composes
+"""Every entry point's config check in one call: its run-key table plus each group it composes
 (env, state, predict, algo). The first bad key gives one ``ValueError('<key>=<value>: why')``, raised before
 any work, so nothing is written; ``tests/test_bad_inputs.py`` holds a bad value for every key."""
 

@@ -1,4 +1,4 @@
-"""An exponential moving average of the actor's weights, the policy a run hands on (beyond the paper, issue 12).
+"""An exponential moving average of the actor's weights, the policy a run hands on (beyond the paper).
 
 DDPG's last actor is one draw from a policy that keeps wandering with the critic's noisy gradient (the periodic suite
 evaluations move by tens of tracking steps and 0.05-0.10 search success between readings). Averaging the weights

@@ -106,7 +106,7 @@ def policy_only(state: Mapping[str, Any]) -> dict[str, Any]:
     """A training checkpoint reduced to its agent (~0.8 MB instead of ~40 MB after 100 episodes): evaluate, explain
     and the figure scripts read it like the full file; resuming or reading the critic refuses it by name."""
     slim = {**{k: state.get(k) for k in POLICY_KEYS}, "policy_only": True}
-    if isinstance(slim["predictor"], Mapping):  # a state written before session 37 holds the GP's N x N factor
+    if isinstance(slim["predictor"], Mapping):  # a state written in an older format holds the GP's N x N factor
         slim["predictor"] = {k: v for k, v in slim["predictor"].items() if k != "chol"}
     return slim
 
@@ -238,7 +238,7 @@ def agent_from_checkpoint(
 
     ``hold_prior`` = K > 0 (beyond the paper; KbDDPG only) flies the prior instead of the trained actor while the
     target is known and for K steps after it was last seen: ``algo.correction_gate=target state.flag_hold=K``
-    applied to the trained weights at evaluation time (docs/learning.md, fourth round); an agent trained with
+    applied to the trained weights at evaluation time; an agent trained with
     ``correction_gate=target_or_obstacle`` (or ``target_obstacle_search``) keeps its gate, one trained with
     ``search`` holds ``target_obstacle_search``. K >= max_steps holds the
     prior from the first sighting to the episode's end. ``actor_weights``: one of :data:`ACTOR_WEIGHTS`."""

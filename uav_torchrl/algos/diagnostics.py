@@ -1,4 +1,4 @@
-"""Why does (or doesn't) a DDPG update help? Held-out diagnostics of an actor-critic pair (issue 12).
+"""Why does (or doesn't) a DDPG update help? Held-out diagnostics of an actor-critic pair.
 
 :func:`held_out_diagnostics` runs the deterministic actor on held-out worlds and reports, on the
 states it visits: the critic's accuracy against the discounted Monte-Carlo return of those episodes
@@ -269,7 +269,7 @@ def action_gradient_check(
     reward_scale: float = 1.0,
     repeats: int = 1,
 ) -> dict[str, float]:
-    """Does the critic's action gradient point the way the return does (issue 12)? Each of ``pairs`` worlds
+    """Does the critic's action gradient point the way the return does? Each of ``pairs`` worlds
     is flown twice with common random numbers (two copies of one world seed: same map, target and noise
     draws); the agent's deterministic actor flies both until step ``at_step``, where one copy takes
     pi(s) + ``delta`` and the other pi(s) - ``delta`` for one step, then the actor again. The Monte-Carlo

@@ -76,7 +76,7 @@ def gate_with_target(gate: str) -> str:
 class AvoidFirst(NamedTuple):
     """``algo.avoid_first_range`` (beyond the paper): where the gate holds the prior and an obstacle is in view
     closer than ``threshold`` (the state's rho_o units), the prior reads phi_g = 0, so it steers by the avoidance
-    term alone instead of letting the target bearing cancel it (the border collisions of docs/learning.md)."""
+    term alone instead of letting the target bearing cancel it."""
 
     rho_o: int  # state column of the obstacle range
     obstacle_visible: int  # state column of the obstacle flag

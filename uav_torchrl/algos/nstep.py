@@ -1,4 +1,4 @@
-"""n-step transitions for the critic's TD target (beyond the paper, issue 12; the paper uses 1-step DDPG).
+"""n-step transitions for the critic's TD target (beyond the paper; the paper uses 1-step DDPG).
 
 Why not TorchRL's ``MultiStep`` postproc: it shifts the ``next`` observation to t + n but keeps
 ``("next", "terminated")`` of step t, so a window that ends in a collision bootstraps from the terminal

@@ -65,7 +65,7 @@ class OraclePrior(TensorDictModule):
     """The prior's control law on the TRUE target bearing at every step (ground truth the UAV cannot sense:
     no search, no loss, no prediction): omega = clip(wrap(atan2(target - uav) - heading) - k_p phi_o).
     A ceiling for the tracking metric under the paper's control law, FOV, occlusions and obstacles, not a
-    deployable policy (``policy=oracle``; issue 12's >= 300-step question, docs/learning.md)."""
+    deployable policy (``policy=oracle``)."""
 
     def __init__(self, k_p: float = 10.0, omega_max: float = 1.0, action_dim: int = 1) -> None:
         super().__init__(

@@ -2,7 +2,8 @@
 
 Defaults are Table 1 of Feng et al. (2025) where the paper gives a value; the rest are our documented
 choices (see the comments in ``conf/env/paper.yaml``, which a test keeps identical to these defaults). The
-Hydra default environment, ``conf/env/default.yaml``, is that plus keys of the issue 12 study (its comments list them).
+Hydra default environment, ``conf/env/default.yaml``, is that with the keys beyond the paper that the study kept
+(its comments mark them).
 """
 
 from __future__ import annotations
@@ -39,8 +40,8 @@ class EnvConfig:
     k2: float = 5.0  # tracking reward coefficient
     k3: float = 25.0  # target-loss penalty coefficient
     k4: float = 200.0  # collision penalty coefficient
-    k5: float = 0.0  # beyond the paper (session 22): coverage reward r5 = k5 * cells first seen this step / (2 R v dt)
-    k6: float = 0.0  # beyond the paper (session 29): sweep reward r6 = k6 * approach to the sweep waypoint / (v dt)
+    k5: float = 0.0  # beyond the paper: coverage reward r5 = k5 * cells first seen this step / (2 R v dt)
+    k6: float = 0.0  # beyond the paper: sweep reward r6 = k6 * approach to the sweep waypoint / (v dt)
     history_length: int = 100  # UAV positions kept for the state extractor (Sec 4.1)
     # --- left open by the paper: our choices -----------------------------------------------
     dt: float = 1.0  # integration step of both unicycle models
@@ -63,26 +64,26 @@ class EnvConfig:
     target_lookahead: float = 4.0  # velocity-obstacle horizon: free distance the target keeps ahead
     compile_fov: bool = False  # torch.compile the per-step FOV kernel (~1.5x faster steps, ~20 s to compile)
     map_bank: int = 0  # > 0: draw this many maps at construction and reuse them on resets (0: a new map each reset)
-    # --- beyond the paper (issue 12): a search cue read from the information density --------------
+    # --- beyond the paper: a search cue read from the information density --------------
     search_block: int = 0  # > 0: emit search_obs, the bearing to the least-visited block of this side (cells)
     search_distance_weight: float = 0.3  # block score: mean density / uniform + this * distance / M
-    search_score: str = "density"  # session 28: "unseen" scores a block by its seen-ever share (1 - never-seen share)
-    sweep_cue: bool = False  # true: emit search_obs, the bearing to the coverage sweep's current waypoint (session 16)
+    search_score: str = "density"  # "unseen" scores a block by its seen-ever share (1 - never-seen share)
+    sweep_cue: bool = False  # true: emit search_obs, the bearing to the coverage sweep's current waypoint
     sweep_until: str = "always"  # "first_sighting": the sweep cue is 0 once the target has been seen this episode
-    sweep_from_step: int = 0  # T > 0 (session 22): the sweep cue is 0 before step T; at step T the sweep restarts
-    sweep_skip_covered: float = 0.0  # q > 0 (session 22): the cursor skips waypoints whose lanes are >= q covered
-    sweep_regions: int = 2  # session 34: sub-regions per side of the sweep, the cue's and the coverage planner's
-    planner_regions: int = 0  # session 36: the coverage planner's sub-regions per side instead (0: sweep_regions)
-    # --- beyond the paper (issue 12): what an asymmetric critic sees and the actor does not -------------
+    sweep_from_step: int = 0  # T > 0: the sweep cue is 0 before step T; at step T the sweep restarts
+    sweep_skip_covered: float = 0.0  # q > 0: the cursor skips waypoints whose lanes are >= q covered
+    sweep_regions: int = 2  # sub-regions per side of the sweep, the cue's and the coverage planner's
+    planner_regions: int = 0  # the coverage planner's sub-regions per side instead (0: sweep_regions)
+    # --- beyond the paper: what an asymmetric critic sees and the actor does not -------------
     privileged_blocks: int = 0  # > 0: emit privileged_obs (B x B block means of Phi, true target offset, pose, time)
-    privileged_coverage: bool = False  # session 25: privileged_obs also carries the B x B blocks' never-seen shares
-    # --- beyond the paper (issue 12, session 5): the local information density in the actor's state -----
+    privileged_coverage: bool = False  # privileged_obs also carries the B x B blocks' never-seen shares
+    # --- beyond the paper: the local information density in the actor's state -----
     density_patch: int = 0  # K > 0: emit density_obs, Phi sampled on a K x K grid in the UAV's body frame
     density_patch_span: float = 2.0  # the grid spans +- this many FOV radii ahead/behind and left/right
-    coverage_patch: bool = False  # session 22: density_obs also carries K x K seen-ever flags on the same grid
-    # --- beyond the paper (issue 12, session 8): an obstacle bearing that does not flip in a corner -------
+    coverage_patch: bool = False  # density_obs also carries K x K seen-ever flags on the same grid
+    # --- beyond the paper: an obstacle bearing that does not flip in a corner -------
     obstacle_bearing_power: float = 0.0  # 0: phi_o to the nearest obstacle cell; p > 0: to the d^-p weighted mean
-    # --- beyond the paper (issue 12, session 24): a safety filter on the heading rate ---------------------
+    # --- beyond the paper: a safety filter on the heading rate ---------------------
     shield_horizon: int = 0  # H > 0: fly the nearest heading rate whose constant-rate arc stays clear for H steps
     shield_rates: int = 11  # candidate rates, evenly spaced over [-omega_max, omega_max], beside the commanded one
 

@@ -109,7 +109,7 @@ class BeyondPaperExtras:
         patch = torch.where(inside, v / (1 + v), torch.ones_like(v))
         if not cfg.coverage_patch:
             return patch
-        # session 22: 1 where the cell has ever been in the FOV (or is an obstacle / off the map), else 0
+        # 1 where the cell has ever been in the FOV (or is an obstacle / off the map), else 0
         seen = (torch.take(self._cells, self._flat(worlds, xi, yi)) & _COVERED) != 0
         return torch.cat((patch, torch.where(inside, seen.float(), torch.ones_like(v))), dim=1)
 
@@ -153,7 +153,7 @@ class BeyondPaperExtras:
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """The sweep cursor after observing ``sense`` (the coverage planner's rules, uav_torchrl.envs.sweep);
         with ``sweep_from_step`` = T it starts afresh at step T, with ``sweep_skip_covered`` it passes over
-        waypoints whose two lanes have been seen (beyond the paper, session 22)."""
+        waypoints whose two lanes have been seen (beyond the paper)."""
         assert self._sweep is not None
         pos = st["uav_pos"]
         wp, dl = self._sweep.step(
@@ -197,7 +197,7 @@ class BeyondPaperExtras:
     def shielded_rate(
         self, pos: torch.Tensor, theta: torch.Tensor, v: torch.Tensor, omega: torch.Tensor
     ) -> torch.Tensor:
-        """The heading rate the safety filter flies (``env.shield_horizon`` = H; beyond the paper, session 24).
+        """The heading rate the safety filter flies (``env.shield_horizon`` = H; beyond the paper).
 
         Each candidate (the commanded ``omega`` [n] and ``shield_rates`` rates spread over the bound) is held for
         H steps of the unicycle (Sec 2.1), and its arc counts the steps it stays off obstacles and the map

@@ -413,7 +413,7 @@ class UAVSearchTrackEnv(TensorDictIO, WorldGeneration, BeyondPaperExtras, WorldI
             "collision": (-cfg.k4 * collided.float())[:, None],
             # beyond the paper: r5 = k5 per step's worth of never-seen cells (a straight flight's 2 R v dt new cells)
             "coverage": (cfg.k5 * fresh / (2 * cfg.fov_radius * cfg.uav_speed * cfg.dt))[:, None],
-            # beyond the paper (session 29): r6 = k6 per step of full-speed approach to the sweep cue's waypoint
+            # beyond the paper: r6 = k6 per step of full-speed approach to the sweep cue's waypoint
             "sweep": self._sweep_reward(old, pos)[:, None],
         }
         self._state = st

@@ -1,6 +1,6 @@
 """Can a critic learn the action slope? ``python -m uav_torchrl.experiments.critic_probe checkpoint=PATH``.
 
-Offline policy evaluation in minutes instead of a training run (issue 12): a checkpoint's starting actor (for
+Offline policy evaluation in minutes instead of a training run: a checkpoint's starting actor (for
 KbDDPG the prior behind the run's GP; ``actor=trained`` for the trained one) flies ``worlds`` x ``episodes``
 episodes with Gaussian exploration noise ``sigma``; a fresh critic of the checkpoint's shape fits Q by 1-step
 TD toward the same actor's deterministic action at s' (Eq. 15 with the actor held fixed: what DDPG's critic

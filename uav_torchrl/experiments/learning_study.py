@@ -1,4 +1,4 @@
-"""The learning study's table (issue 12): ``python -m uav_torchrl.experiments.learning_study study_dir=DIR``.
+"""The learning study's table: ``python -m uav_torchrl.experiments.learning_study study_dir=DIR``.
 
 ``DIR`` holds one ``train --multirun`` folder per candidate (``DIR/<candidate>/<job>/``), each job
 ending with ``before_after.json`` (the starting and the trained actor on the same fixed suite). Per

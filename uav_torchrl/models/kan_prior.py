@@ -50,7 +50,7 @@ SPLINE_GRIDS = ("unit", "angles")
 
 def stretch_angle_grids(model: nn.Module, feature_names: Sequence[str], spline_grid: str = "unit") -> nn.Module:
     """``model`` (a pykan KAN over ``feature_names``) with its first layer's grid rows of the ``phi_*`` inputs
-    scaled by pi where ``spline_grid`` is ``angles`` (beyond the paper, issue 12); the grid stays uniform.
+    scaled by pi where ``spline_grid`` is ``angles`` (beyond the paper); the grid stays uniform.
     Only the trainable B-spline edges read the grid: a compiled prior's symbolic edges are unchanged."""
     if spline_grid not in SPLINE_GRIDS:
         raise ValueError(f"algo.spline_grid={spline_grid!r}: expected one of {SPLINE_GRIDS}")

@@ -162,7 +162,7 @@ class GPAccelerationPredictor:
         try:
             if (state["w"], state["m"]) != (self.w, self.m):
                 raise ValueError(f"predictor state is for w={state['w']}, m={state['m']}, not w={self.w}, m={self.m}")
-            x, chol, alpha = state["x"], state.get("chol"), state["alpha"]  # states before session 37 hold chol
+            x, chol, alpha = state["x"], state.get("chol"), state["alpha"]  # states in an older format hold chol
             if x is not None and (
                 (chol is not None and chol.shape != (len(x), len(x))) or alpha.shape != (len(x), 2 * self.m)
             ):
