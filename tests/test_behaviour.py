@@ -1,8 +1,8 @@
 """The package's behaviour is held to a recorded fixture (tests/fixtures/behaviour/README.md): the fixed suite's
 per-world results of the prior, the coverage planner and the kept default agent, in the default and the paper
-set-up, and the per-episode logs of two short training runs with updates. The evaluations must match exactly; the
-training logs to a relative 1e-4 (far below any printed digit): MKL's float reductions depend on memory alignment,
-so two runs of one command on one thread can differ in the seventh digit of a loss."""
+set-up, and the per-episode logs of two short training runs with updates. Recorded and re-run with one torch thread
+and MKL's reproducible mode (``conftest.REPRODUCIBLE``), without which one run in a few differs in the seventh digit
+of a loss; the evaluations must match exactly, the training logs to a relative 1e-4 (far below any printed digit)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import math
 from pathlib import Path
 
 import pytest
-from conftest import run_module
+from conftest import REPRODUCIBLE, run_module
 
 FIXTURE = Path(__file__).resolve().parent / "fixtures" / "behaviour"
 ROOT = Path(__file__).resolve().parent.parent
@@ -26,7 +26,7 @@ EVALUATIONS = {
 SHORT_TRAINING = ["seed=5", "episodes=4", "env.max_steps=150", "warmup_frames=150", "algo.actor_delay_frames=0"]
 TRAININGS = {
     "train_default": SHORT_TRAINING,
-    "train_paper": ["algo=kbddpg_paper", "state=paper", "env=paper", "predict=paper", *SHORT_TRAINING],
+    "train_paper": ["preset=paper", *SHORT_TRAINING],
 }
 #: wall-clock columns: the only ones allowed to differ
 TIMING = {"env_steps_per_s"}
@@ -56,7 +56,7 @@ def close(expected: dict[str, float]) -> object:
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(EVALUATIONS))
 def test_fixed_suite_results_are_as_recorded(tmp_path, name):
-    out = run_module("uav_torchrl.evaluate", *EVALUATIONS[name], "pictures=0", cwd=tmp_path)
+    out = run_module("uav_torchrl.evaluate", *EVALUATIONS[name], "pictures=0", cwd=tmp_path, env=REPRODUCIBLE)
     assert out.returncode == 0, out.stderr[-3000:]
     assert rows(tmp_path / "episodes.csv") == rows(FIXTURE / name / "episodes.csv")
     metrics = json.loads((tmp_path / "metrics.json").read_text())["metrics"]
@@ -66,7 +66,7 @@ def test_fixed_suite_results_are_as_recorded(tmp_path, name):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(TRAININGS))
 def test_short_training_logs_are_as_recorded(tmp_path, name):
-    out = run_module("uav_torchrl.train", *TRAININGS[name], "progress=false", cwd=tmp_path)
+    out = run_module("uav_torchrl.train", *TRAININGS[name], "progress=false", cwd=tmp_path, env=REPRODUCIBLE)
     assert out.returncode == 0, out.stderr[-3000:]
     for log in ("episodes.csv", "eval.csv"):
         got, recorded = numbers(tmp_path / log), numbers(FIXTURE / name / log)

@@ -62,9 +62,10 @@ def log_rows(folder: Path) -> list[dict[str, str]]:
         return [{k: v for k, v in row.items() if k != "env_steps_per_s"} for row in csv.DictReader(f)]
 
 
-def same_weights(a: Path, b: Path) -> bool:
+def same_weights(a: Path, b: Path, atol: float = 0.0) -> bool:
+    """Whether two saved state dicts hold the same tensors (bit for bit, or within ``atol``)."""
     wa, wb = torch.load(a, weights_only=True), torch.load(b, weights_only=True)
-    return wa.keys() == wb.keys() and all(torch.equal(wa[k], wb[k]) for k in wa)
+    return wa.keys() == wb.keys() and all(torch.allclose(wa[k], wb[k], rtol=0.0, atol=atol) for k in wa)
 
 
 @pytest.mark.slow
@@ -105,14 +106,16 @@ def test_resume_from_every_checkpoint_equals_the_uninterrupted_run(tmp_path, mon
 @pytest.mark.slow
 def test_sigkill_then_resume_equals_the_uninterrupted_run(tmp_path):
     """A four-world run (episodes ending mid-batch and in collisions) is killed (SIGKILL) once its first checkpoint
-    is on disk, resumed from it in another folder, and compared with a run never killed."""
+    is on disk, resumed from it in another folder, and compared with a run never killed: the same log to the last
+    digit and the same weights to 1e-6 (separate processes: one run in a few differs in the last bit of a weight,
+    even in MKL's reproducible mode; resumed in one process the weights are bit-identical, the test above)."""
     import os
     import signal
     import subprocess
     import sys
     import time
 
-    from conftest import run_module
+    from conftest import REPRODUCIBLE, run_module
 
     from uav_torchrl.algos import load_checkpoint
 
@@ -122,7 +125,8 @@ def test_sigkill_then_resume_equals_the_uninterrupted_run(tmp_path):
     second.mkdir()
     whole.mkdir()
     cmd = [sys.executable, "-m", "uav_torchrl.train", *args, f"hydra.run.dir={first}"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=dict(os.environ))
+    env = dict(os.environ, **REPRODUCIBLE)  # separate processes compared to the last digit
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     ckpt, deadline = first / "checkpoint.pt", time.time() + 300
     try:
         while time.time() < deadline and proc.poll() is None and not ckpt.exists():
@@ -132,10 +136,10 @@ def test_sigkill_then_resume_equals_the_uninterrupted_run(tmp_path):
         proc.wait()
     done = len(load_checkpoint(ckpt, None)["rows"])  # intact after the kill
     assert 1 <= done < episodes
-    out = run_module("uav_torchrl.train", *args, f"resume={ckpt}", cwd=second)
+    out = run_module("uav_torchrl.train", *args, f"resume={ckpt}", cwd=second, env=REPRODUCIBLE)
     assert out.returncode == 0, out.stderr[-3000:]
-    assert run_module("uav_torchrl.train", *args, cwd=whole).returncode == 0
+    assert run_module("uav_torchrl.train", *args, cwd=whole, env=REPRODUCIBLE).returncode == 0
     assert log_rows(second) == log_rows(whole)
-    assert same_weights(second / "actor.pt", whole / "actor.pt")
+    assert same_weights(second / "actor.pt", whole / "actor.pt", atol=1e-6)
     final = load_checkpoint(second / "checkpoint.pt", None)
     assert len(final["rows"]) == episodes and final["gp_data"]["w"] == 20 and "x" in final["predictor"]
