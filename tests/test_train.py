@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import json
 import os
 
 import pytest
@@ -126,6 +127,8 @@ def test_two_episode_training_run(tmp_path, algo):
     evals = (tmp_path / "eval.csv").read_text().splitlines()
     assert evals[0].startswith("episode,coverage") and [r.split(",")[0] for r in evals[1:]] == ["1", "2"]
     assert "env + transforms + GP" in out.stdout
+    timing = json.loads((tmp_path / "timing.json").read_text())
+    assert timing["torch_threads"] == 1 and timing["mkl_cbwr"] is None  # conftest: one thread; the default float mode
 
 
 TINY = ["env.max_steps=30", "warmup_frames=32", "batch_size=16", "frames_per_batch=10", "checkpoint_every=1"]

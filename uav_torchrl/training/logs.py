@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 
@@ -191,6 +193,9 @@ def finish(run: Run) -> None:
         "frames": run.frames,
         "updates": run.updates,
         "timed_from_episode": run.timed_from_episode,  # 1: the whole run, across any resumes
+        # what a run's floats depend on beside its seed: the same seed on another thread count is another run
+        "torch_threads": torch.get_num_threads(),
+        "mkl_cbwr": os.environ.get("MKL_CBWR"),
     }
     write_json(out / "timing.json", timing)
     plot_training(run.rows, out / "training.png", str(run.algo.name))
