@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import json
 import os
+from pathlib import Path
 
 import pytest
 import torch
@@ -326,7 +327,7 @@ def test_evaluate_a_trained_checkpoint(tmp_path):
     train_dir, eval_dir = tmp_path / "train", tmp_path / "eval"
     train_dir.mkdir()
     eval_dir.mkdir()
-    out = run_module("uav_torchrl.train", "algo=kbddpg", "episodes=2", *TINY, cwd=train_dir)
+    out = run_module("uav_torchrl.train", "algo=kbddpg", "episodes=2", *TINY, "env.alpha=0.02", cwd=train_dir)
     assert out.returncode == 0, out.stderr
     ckpt = train_dir / "checkpoint.pt"
     out = run_module(
@@ -340,6 +341,19 @@ def test_evaluate_a_trained_checkpoint(tmp_path):
     )
     assert out.returncode == 0, out.stderr
     assert "policy=checkpoint" in out.stdout and (eval_dir / "metrics.json").exists()
+    flown = json.loads((eval_dir / "metrics.json").read_text())["config"]["env"]
+    assert flown["alpha"] == 0.02 and flown["max_steps"] == 40  # as trained, but for what the command sets
+
+
+def test_an_evaluation_flies_the_checkpoints_env_unless_told_otherwise():
+    from uav_torchrl.evaluate import env_as_trained
+
+    trained = {"size": 60, "alpha": 0.02, "shield_horizon": 2}
+    paper = OmegaConf.to_container(OmegaConf.load(Path(__file__).resolve().parent.parent / "conf/env/paper.yaml"))
+    assert (env_as_trained(trained, paper, []).size, env_as_trained(trained, paper, []).alpha) == (60, 0.02)
+    told = env_as_trained(trained, {**paper, "size": 80}, ["env.size=80", "episodes=4"])
+    assert (told.size, told.alpha, told.shield_horizon) == (80, 0.02, 2)
+    assert env_as_trained(trained, paper, ["env=paper"]).size == 125  # another env option named: fly that one
 
 
 def test_evaluate_names_a_bad_checkpoint(tmp_path):

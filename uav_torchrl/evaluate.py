@@ -20,7 +20,7 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from uav_torchrl.algos import TrainedAgent, agent_from_checkpoint
-from uav_torchrl.algos.checkpoint import ACTOR_WEIGHTS
+from uav_torchrl.algos.checkpoint import ACTOR_WEIGHTS, agent_from_state, load_checkpoint
 from uav_torchrl.baselines import OracleAfterSighting
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.episodes import EPISODE_METRICS, run_batch
@@ -296,17 +296,33 @@ def with_predict_overrides(agent: TrainedAgent, overrides: Mapping[str, Any]) ->
     return dataclasses.replace(agent, predict={**agent.predict, **over})
 
 
+def env_as_trained(trained_env: Mapping[str, Any], cfg_env: Mapping[str, Any], overrides: list[str]) -> EnvConfig:
+    """The env an evaluation of a checkpoint flies: the one it was trained in, with the ``env.<key>=`` values this
+    command sets; ``env=<option>`` on the command line flies that option (the paper's, say) instead."""
+    keys = [o.lstrip("+~").split("=", 1)[0] for o in overrides]
+    if "env" in keys:
+        return EnvConfig.from_any(cfg_env)
+    named = {k.removeprefix("env."): cfg_env[k.removeprefix("env.")] for k in keys if k.startswith("env.")}
+    return EnvConfig.from_any(trained_env, **named)
+
+
 @hydra.main(version_base=None, config_path=CONF_DIR, config_name="evaluate")
 def main(cfg: DictConfig) -> dict[str, Any]:
     """Hydra entry point (see module docstring)."""
     validate(cfg)
-    out = Path(hydra.core.hydra_config.HydraConfig.get().runtime.output_dir)
+    hydra_cfg = hydra.core.hydra_config.HydraConfig.get()
+    out = Path(hydra_cfg.runtime.output_dir)
     env_config = EnvConfig.from_any(cfg.env)
     name = "checkpoint" if cfg.get("checkpoint") else str(cfg.policy)
     hold = int(cfg.get("hold_prior", 0))
     weights = str(cfg.get("actor_weights", "auto"))
     after = str(cfg.get("after_sighting", "policy"))
-    agent = agent_from_checkpoint(str(cfg.checkpoint), env_config, hold, weights) if cfg.get("checkpoint") else None
+    agent = None
+    if cfg.get("checkpoint"):  # flown in the env it was trained in, but for what this command sets
+        state = load_checkpoint(str(cfg.checkpoint), None, key="checkpoint")
+        env_config = env_as_trained(state["config"]["env"], cfg.env, list(hydra_cfg.overrides.task))
+        print("env: as the checkpoint was trained, with the env keys of this command (env=NAME flies that env)")
+        agent = agent_from_state(state, str(cfg.checkpoint), env_config, hold, weights)
     if agent is not None:
         agent = with_predict_overrides(agent, {k: cfg.get(k) for k in PREDICT_OVERRIDES})
     for note in agent.dynamics_notes(env_config) if agent is not None else []:
@@ -330,7 +346,8 @@ def main(cfg: DictConfig) -> dict[str, Any]:
         after_sighting=after,
         planner_k_p=float(cfg.get("planner_k_p", 10.0)),
     )
-    write_results(out, name, OmegaConf.to_container(cfg, resolve=True), summary, data)
+    config = {**OmegaConf.to_container(cfg, resolve=True), "env": dataclasses.asdict(env_config)}  # the env flown
+    write_results(out, name, config, summary, data)
     print(format_table(name, summary))
     written = "metrics.json and episodes.csv"
     if cfg.get("compare_start"):  # the same suite for the start (the prior) and the trained actor, paired
@@ -347,7 +364,7 @@ def main(cfg: DictConfig) -> dict[str, Any]:
             after_sighting=after,
         )  # the trained side is the evaluation above: same worlds for any batch_size
         result = paired_comparison(start_data, data, int(cfg.episodes), int(cfg.suite_seed))
-        write_results(out / "start", "start", OmegaConf.to_container(cfg, resolve=True), start_summary, start_data)
+        write_results(out / "start", "start", config, start_summary, start_data)
         write_json(out / "before_after.json", result)
         for k in COMPARE_FIELDS:
             d = result[k]["difference"]
