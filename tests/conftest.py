@@ -64,12 +64,6 @@ def make_empty_env():
     return empty_env
 
 
-#: MKL's conditional numerical reproducibility in its SSE2 code path: two processes running one command give the same
-#: floats (without it, one run in a few differs in the seventh digit of a loss, which a chaotic episode can amplify);
-#: the tests that compare separate processes' runs to the last digit pass it to their subprocesses
-REPRODUCIBLE = {"MKL_CBWR": "COMPATIBLE"}
-
-
 def run_module(module: str, *overrides: str, cwd, timeout: int = 600, run_dir=None, env=None):
     """Run ``python -m module overrides...`` (a Hydra entry point) in ``cwd`` writing its outputs there (or in
     ``run_dir``), with ``env`` added to the environment."""

@@ -62,10 +62,10 @@ def log_rows(folder: Path) -> list[dict[str, str]]:
         return [{k: v for k, v in row.items() if k != "env_steps_per_s"} for row in csv.DictReader(f)]
 
 
-def same_weights(a: Path, b: Path, atol: float = 0.0) -> bool:
-    """Whether two saved state dicts hold the same tensors (bit for bit, or within ``atol``)."""
+def same_weights(a: Path, b: Path) -> bool:
+    """Whether two saved state dicts hold the same tensors, bit for bit."""
     wa, wb = torch.load(a, weights_only=True), torch.load(b, weights_only=True)
-    return wa.keys() == wb.keys() and all(torch.allclose(wa[k], wb[k], rtol=0.0, atol=atol) for k in wa)
+    return wa.keys() == wb.keys() and all(torch.equal(wa[k], wb[k]) for k in wa)
 
 
 @pytest.mark.slow
@@ -106,27 +106,24 @@ def test_resume_from_every_checkpoint_equals_the_uninterrupted_run(tmp_path, mon
 @pytest.mark.slow
 def test_sigkill_then_resume_equals_the_uninterrupted_run(tmp_path):
     """A four-world run (episodes ending mid-batch and in collisions) is killed (SIGKILL) once its first checkpoint
-    is on disk, resumed from it in another folder, and compared with a run never killed: the same log to the last
-    digit and the same weights to 1e-6 (separate processes: one run in a few differs in the last bit of a weight,
-    even in MKL's reproducible mode; resumed in one process the weights are bit-identical, the test above)."""
+    is on disk; resumed from that checkpoint, it gives the log and weights of a run never killed. Both are run here,
+    in one process: two processes can differ in the last bit of a gradient (the KAN actor's float reductions depend
+    on where the allocator puts the tensors), which a chaotic episode can amplify; before the kill that risk is a
+    few updates long."""
     import os
     import signal
     import subprocess
     import sys
     import time
 
-    from conftest import REPRODUCIBLE, run_module
-
     from uav_torchrl.algos import load_checkpoint
+    from uav_torchrl.train import train
 
     episodes = 10
     args = case_args("num_envs_4", episodes=episodes, eval_every=4)
-    first, second, whole = tmp_path / "first", tmp_path / "second", tmp_path / "whole"
-    second.mkdir()
-    whole.mkdir()
+    first = tmp_path / "first"
     cmd = [sys.executable, "-m", "uav_torchrl.train", *args, f"hydra.run.dir={first}"]
-    env = dict(os.environ, **REPRODUCIBLE)  # separate processes compared to the last digit
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=dict(os.environ))
     ckpt, deadline = first / "checkpoint.pt", time.time() + 300
     try:
         while time.time() < deadline and proc.poll() is None and not ckpt.exists():
@@ -136,10 +133,9 @@ def test_sigkill_then_resume_equals_the_uninterrupted_run(tmp_path):
         proc.wait()
     done = len(load_checkpoint(ckpt, None)["rows"])  # intact after the kill
     assert 1 <= done < episodes
-    out = run_module("uav_torchrl.train", *args, f"resume={ckpt}", cwd=second, env=REPRODUCIBLE)
-    assert out.returncode == 0, out.stderr[-3000:]
-    assert run_module("uav_torchrl.train", *args, cwd=whole, env=REPRODUCIBLE).returncode == 0
-    assert log_rows(second) == log_rows(whole)
-    assert same_weights(second / "actor.pt", whole / "actor.pt", atol=1e-6)
-    final = load_checkpoint(second / "checkpoint.pt", None)
+    train(case_cfg("num_envs_4", episodes=episodes, eval_every=4), tmp_path / "whole")
+    train(case_cfg("num_envs_4", episodes=episodes, eval_every=4, resume=str(ckpt)), tmp_path / "second")
+    assert log_rows(tmp_path / "second") == log_rows(tmp_path / "whole")
+    assert same_weights(tmp_path / "second" / "actor.pt", tmp_path / "whole" / "actor.pt")
+    final = load_checkpoint(tmp_path / "second" / "checkpoint.pt", None)
     assert len(final["rows"]) == episodes and final["gp_data"]["w"] == 20 and "x" in final["predictor"]
