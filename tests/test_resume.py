@@ -62,10 +62,10 @@ def log_rows(folder: Path) -> list[dict[str, str]]:
         return [{k: v for k, v in row.items() if k != "env_steps_per_s"} for row in csv.DictReader(f)]
 
 
-def same_weights(a: Path, b: Path) -> bool:
-    """Whether two saved state dicts hold the same tensors, bit for bit."""
+def same_weights(a: Path, b: Path, atol: float = 0.0) -> bool:
+    """Whether two saved state dicts hold the same tensors (bit for bit, or within ``atol``)."""
     wa, wb = torch.load(a, weights_only=True), torch.load(b, weights_only=True)
-    return wa.keys() == wb.keys() and all(torch.equal(wa[k], wb[k]) for k in wa)
+    return wa.keys() == wb.keys() and all(torch.allclose(wa[k], wb[k], rtol=0.0, atol=atol) for k in wa)
 
 
 @pytest.mark.slow
@@ -106,10 +106,11 @@ def test_resume_from_every_checkpoint_equals_the_uninterrupted_run(tmp_path, mon
 @pytest.mark.slow
 def test_sigkill_then_resume_equals_the_uninterrupted_run(tmp_path):
     """A four-world run (episodes ending mid-batch and in collisions) is killed (SIGKILL) once its first checkpoint
-    is on disk; resumed from that checkpoint, it gives the log and weights of a run never killed. Both are run here,
-    in one process: two processes can differ in the last bit of a gradient (the KAN actor's float reductions depend
-    on where the allocator puts the tensors), which a chaotic episode can amplify; before the kill that risk is a
-    few updates long."""
+    is on disk; resumed from that checkpoint, it gives the log of a run never killed, and its weights to 1e-6. The
+    part before the kill ran in another process, and two processes can differ in the last bit of a gradient (about
+    one run in five: the KAN actor's float reductions depend on where the allocator puts the tensors), which leaves
+    a weight one ulp apart; resumed and uninterrupted runs are run here, in one process, so that difference has only
+    the few updates before the kill to arise in. Resumed in one process the weights are bit-identical (above)."""
     import os
     import signal
     import subprocess
@@ -136,6 +137,6 @@ def test_sigkill_then_resume_equals_the_uninterrupted_run(tmp_path):
     train(case_cfg("num_envs_4", episodes=episodes, eval_every=4), tmp_path / "whole")
     train(case_cfg("num_envs_4", episodes=episodes, eval_every=4, resume=str(ckpt)), tmp_path / "second")
     assert log_rows(tmp_path / "second") == log_rows(tmp_path / "whole")
-    assert same_weights(tmp_path / "second" / "actor.pt", tmp_path / "whole" / "actor.pt")
+    assert same_weights(tmp_path / "second" / "actor.pt", tmp_path / "whole" / "actor.pt", atol=1e-6)
     final = load_checkpoint(tmp_path / "second" / "checkpoint.pt", None)
     assert len(final["rows"]) == episodes and final["gp_data"]["w"] == 20 and "x" in final["predictor"]
