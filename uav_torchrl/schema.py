@@ -30,6 +30,13 @@ def refuse_unknown_keys(plain: Mapping[str, Any], run_keys: Mapping[str, Check],
             raise ValueError(f"{key}={value!r}: unknown key (known: {sorted({*run_keys, *COMMON_KEYS})})")
 
 
+def check_run_keys(plain: Mapping[str, Any], run_keys: Mapping[str, Check], also: tuple[str, ...] = ()) -> None:
+    """An entry point's top-level keys: none unknown (:func:`refuse_unknown_keys`), each run key (and the common
+    ones) passing its check."""
+    refuse_unknown_keys(plain, run_keys, also)
+    check_keys(plain, {**COMMON_KEYS, **run_keys})
+
+
 def plain_config(cfg: Mapping[str, Any] | DictConfig) -> dict[str, Any]:
     """A resolved plain dict of ``cfg`` (Hydra's own ``hydra`` node left out)."""
     if isinstance(cfg, DictConfig):
@@ -61,6 +68,5 @@ def validate_config(
     """Unknown top-level keys (those in ``also`` are checked by the caller), the run keys of ``run_keys``, then the
     groups (:func:`validate_groups`)."""
     plain = plain_config(cfg)  # resolved once for both
-    refuse_unknown_keys(plain, run_keys, also)
-    check_keys(plain, {**COMMON_KEYS, **run_keys})
+    check_run_keys(plain, run_keys, also)
     return validate_groups(plain)

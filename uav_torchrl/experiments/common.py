@@ -14,10 +14,9 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from uav_torchrl.files import atomic_write, pyplot, save_figure, write_json  # noqa: F401 (the experiments use them)
-from uav_torchrl.schema import COMMON_KEYS, plain_config, refuse_unknown_keys, validate_groups
+from uav_torchrl.schema import check_run_keys, plain_config, validate_groups
 from uav_torchrl.validation import (
     boolean,
-    check_keys,
     choice,
     int_list,
     integer,
@@ -189,8 +188,7 @@ def text_list(key: str, value: Any) -> None:
 def validate_experiment(cfg: Mapping[str, Any] | DictConfig) -> None:
     """One ValueError naming the first bad key of an experiment's config: run keys, profile, groups."""
     plain = plain_config(cfg)
-    refuse_unknown_keys(plain, EXPERIMENT_KEYS, also=("profile", "profiles"))
-    check_keys(plain, {**COMMON_KEYS, **EXPERIMENT_KEYS})
+    check_run_keys(plain, EXPERIMENT_KEYS, also=("profile", "profiles"))
     if "profiles" in cfg:
         profile(cfg)  # type: ignore[arg-type]
     validate_groups(plain)  # the env (and predict) group the experiment composes
