@@ -1,13 +1,14 @@
 # Read a trained KAN actor back as a formula: python -m uav_torchrl.explain checkpoint=PATH
+# The run keys and their defaults: uav_torchrl.config.ExplainConfig.
 defaults:
+  - explain_schema
   - env: default
+  - state: null          # (these three: composed by preset=paper, read by a training only)
+  - predict: null
+  - algo: null
+  - preset: null
   - run_folder
   - _self_
-checkpoint: null        # a training checkpoint.pt of a kbddpg or kan_ddpg run
-episodes: 100           # fixed-suite worlds on which the actor and its formula are both flown
-suite_seed: 1000        # the suite (uav_torchrl.evaluate's default)
-fit_worlds: 16          # worlds whose states fit the edges; as many more check the agreement
-weight_simple: 0.8      # pykan suggest_symbolic's complexity weight per edge: 1 simplest function, 0 best fit (longer formula)
 hydra:
   run:
     dir: outputs/explain/${now:%Y-%m-%d_%H-%M-%S}

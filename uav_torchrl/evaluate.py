@@ -20,27 +20,20 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from uav_torchrl.algos import TrainedAgent, agent_from_checkpoint
-from uav_torchrl.algos.checkpoint import ACTOR_WEIGHTS, agent_from_state, load_checkpoint
+from uav_torchrl.algos.checkpoint import agent_from_state, load_checkpoint
 from uav_torchrl.baselines import OracleAfterSighting
+from uav_torchrl.config import EvaluateConfig, run_keys
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.episodes import EPISODE_METRICS, run_batch
 from uav_torchrl.files import atomic_write, write_json
-from uav_torchrl.policies import POLICIES, make_policy
-from uav_torchrl.schema import validate_config
+from uav_torchrl.policies import make_policy
+from uav_torchrl.schema import plain_config, validate_config
 from uav_torchrl.stats import mean_ci, proportion_ci
 from uav_torchrl.validation import (
-    boolean,
-    choice,
-    device,
-    integer,
     integer_at_least,
-    number,
-    or_null,
-    path_or_null,
     resolve_device,
     text,
 )
-from uav_torchrl.viz.video import FORMATS as VIDEO_FORMATS
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 
@@ -239,49 +232,24 @@ def start_agent_from_checkpoint(
     return dataclasses.replace(trained, actor=make_actor(algo, shell))
 
 
-#: ``after_sighting``: ``policy`` flies the policy all episode, ``oracle`` the oracle from the first sighting on
-AFTER_SIGHTING = ("policy", "oracle")
-
-#: the run keys of conf/evaluate.yaml (env.* keys are EnvConfig's) and their checks
-EVALUATE_KEYS = {
-    "policy": choice(*POLICIES),
-    "checkpoint": path_or_null,
-    "episodes": integer(1),
-    "batch_size": integer(1),
-    "suite_seed": integer(0),
-    "relocalise_window": integer(1),
-    "hold_prior": integer(0),
-    "k_p": number(0),
-    "planner_k_p": number(0),
-    "pictures": integer(0),
-    "progress": boolean,
-    "video": integer(0),
-    "video_format": choice(*VIDEO_FORMATS),
-    "device": device,
-    "compare_start": boolean,
-    "actor_weights": choice(*ACTOR_WEIGHTS),
-    "after_sighting": choice(*AFTER_SIGHTING),
-    "relocalise_steps": or_null(integer(0)),
-    "relocalise_spacing": or_null(number(0, lo_open=True)),
-}
+#: the run keys of the evaluation and their checks (uav_torchrl.config.EvaluateConfig)
+EVALUATE_KEYS = run_keys(EvaluateConfig)
 #: evaluate keys that override a checkpoint's own ``predict`` keys (the fill's, not the GP's): null = as trained
 PREDICT_OVERRIDES = ("relocalise_steps", "relocalise_spacing")
 
 
-def validate(cfg: DictConfig) -> None:
+def validate(cfg: Mapping[str, Any] | DictConfig) -> None:
     """One ValueError naming the first bad key, before any work (an unknown env key included)."""
-    validate_config(cfg, EVALUATE_KEYS if not cfg.get("checkpoint") else {**EVALUATE_KEYS, "policy": text})
-    if cfg.get("compare_start") and not cfg.get("checkpoint"):
+    c = plain_config(cfg)
+    validate_config(c, EVALUATE_KEYS if not c["checkpoint"] else {**EVALUATE_KEYS, "policy": text})
+    if c["compare_start"] and not c["checkpoint"]:
         raise ValueError("compare_start=True: needs checkpoint=PATH (a kbddpg training checkpoint)")
-    if cfg.get("hold_prior") and not cfg.get("checkpoint"):
-        raise ValueError(f"hold_prior={cfg.hold_prior}: needs checkpoint=PATH (a kbddpg training checkpoint)")
-    if cfg.get("actor_weights", "auto") != "auto" and not cfg.get("checkpoint"):
-        raise ValueError(f"actor_weights={cfg.actor_weights}: needs checkpoint=PATH (a training checkpoint)")
-    if cfg.get("planner_k_p", 10.0) != 10.0 and (cfg.get("checkpoint") or cfg.get("policy") != "cpp"):
-        raise ValueError(f"planner_k_p={cfg.planner_k_p}: only policy=cpp (the coverage planner) reads it")
+    default_planner_k_p = EvaluateConfig.planner_k_p  # type: ignore[attr-defined]
+    if c["planner_k_p"] != default_planner_k_p and (c["checkpoint"] or c["policy"] != "cpp"):
+        raise ValueError(f"planner_k_p={c['planner_k_p']}: only policy=cpp (the coverage planner) reads it")
     for key in PREDICT_OVERRIDES:
-        if cfg.get(key) is not None and not cfg.get("checkpoint"):
-            raise ValueError(f"{key}={cfg.get(key)}: needs checkpoint=PATH (a checkpoint trained with the predictor)")
+        if c[key] is not None and not c["checkpoint"]:
+            raise ValueError(f"{key}={c[key]}: needs checkpoint=PATH (a checkpoint trained with the predictor)")
 
 
 def with_predict_overrides(agent: TrainedAgent, overrides: Mapping[str, Any]) -> TrainedAgent:
@@ -313,21 +281,18 @@ def main(cfg: DictConfig) -> dict[str, Any]:
     hydra_cfg = hydra.core.hydra_config.HydraConfig.get()
     out = Path(hydra_cfg.runtime.output_dir)
     env_config = EnvConfig.from_any(cfg.env)
-    name = "checkpoint" if cfg.get("checkpoint") else str(cfg.policy)
-    hold = int(cfg.get("hold_prior", 0))
-    weights = str(cfg.get("actor_weights", "auto"))
-    after = str(cfg.get("after_sighting", "policy"))
+    name = "checkpoint" if cfg.checkpoint else str(cfg.policy)
+    after = str(cfg.after_sighting)
     agent = None
-    if cfg.get("checkpoint"):  # flown in the env it was trained in, but for what this command sets
+    if cfg.checkpoint:  # flown in the env it was trained in, but for what this command sets
         state = load_checkpoint(str(cfg.checkpoint), None, key="checkpoint")
         env_config = env_as_trained(state["config"]["env"], cfg.env, list(hydra_cfg.overrides.task))
         print("env: as the checkpoint was trained, with the env keys of this command (env=NAME flies that env)")
-        agent = agent_from_state(state, str(cfg.checkpoint), env_config, hold, weights)
-    if agent is not None:
-        agent = with_predict_overrides(agent, {k: cfg.get(k) for k in PREDICT_OVERRIDES})
+        agent = agent_from_state(state, str(cfg.checkpoint), env_config)
+        agent = with_predict_overrides(agent, {k: cfg[k] for k in PREDICT_OVERRIDES})
     for note in agent.dynamics_notes(env_config) if agent is not None else []:
         print(note)
-    device = resolve_device("device", cfg.get("device", "cpu"))
+    device = resolve_device("device", cfg.device)
     summary, data = evaluate_policy(
         name,
         env_config,
@@ -341,16 +306,16 @@ def main(cfg: DictConfig) -> dict[str, Any]:
         progress=bool(cfg.progress),
         agent=agent,
         device=device,
-        videos=int(cfg.get("video", 0)),
-        video_format=str(cfg.get("video_format", "mp4")),
+        videos=int(cfg.video),
+        video_format=str(cfg.video_format),
         after_sighting=after,
-        planner_k_p=float(cfg.get("planner_k_p", 10.0)),
+        planner_k_p=float(cfg.planner_k_p),
     )
     config = {**OmegaConf.to_container(cfg, resolve=True), "env": dataclasses.asdict(env_config)}  # the env flown
     write_results(out, name, config, summary, data)
     print(format_table(name, summary))
     written = "metrics.json and episodes.csv"
-    if cfg.get("compare_start"):  # the same suite for the start (the prior) and the trained actor, paired
+    if cfg.compare_start:  # the same suite for the start (the prior) and the trained actor, paired
         start = start_agent_from_checkpoint(str(cfg.checkpoint), env_config, agent)
         start_summary, start_data = evaluate_policy(
             "start",

@@ -5,9 +5,8 @@ from __future__ import annotations
 from tensordict.nn import TensorDictModuleBase
 
 from uav_torchrl.baselines import CoveragePathPlanner, OraclePrior, PriorPolicy, RandomWalk
+from uav_torchrl.config import POLICIES
 from uav_torchrl.envs import EnvConfig
-
-POLICIES = ("prior", "cpp", "random_walk", "straight", "oracle")
 
 
 def make_policy(

@@ -1,6 +1,6 @@
-"""Every entry point's config check in one call: its run-key table plus each group it composes
-(env, state, predict, algo). The first bad key gives one ``ValueError('<key>=<value>: why')``, raised before
-any work, so nothing is written; ``tests/test_bad_inputs.py`` holds a bad value for every key."""
+"""Every entry point's config check in one call: its run keys (the schema's, :mod:`uav_torchrl.config`) plus each
+group it composes (env, state, predict, algo). The first bad key gives one ``ValueError('<key>=<value>: why')``,
+raised before any work, so nothing is written; ``tests/test_bad_inputs.py`` holds a bad value for every key."""
 
 from __future__ import annotations
 
@@ -9,10 +9,9 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from uav_torchrl.algos.factory import check_algo
-from uav_torchrl.algos.schema import validate_algo
+from uav_torchrl.config import PredictConfig, StateConfig, algo_schema, check_section
 from uav_torchrl.envs import EnvConfig
-from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor, predict_config
+from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor
 from uav_torchrl.transforms import make_state_transforms
 from uav_torchrl.validation import Check, boolean, check_keys
 
@@ -48,17 +47,17 @@ def plain_config(cfg: Mapping[str, Any] | DictConfig) -> dict[str, Any]:
 
 
 def validate_groups(cfg: Mapping[str, Any] | DictConfig) -> EnvConfig | None:
-    """Check the env, state, predict and algo groups that ``cfg`` holds; returns the env config (or None)."""
+    """Check the env, state, predict and algo groups that ``cfg`` holds (a group set to null is not composed);
+    returns the env config (or None)."""
     plain = plain_config(cfg)
-    env = EnvConfig.from_any(plain["env"]) if "env" in plain else None
-    if "state" in plain:  # the transforms' own checks (window sizes against the history, frame, ...)
-        make_state_transforms(env or EnvConfig(), plain["state"])
+    env = EnvConfig.from_any(plain["env"]) if plain.get("env") is not None else None
+    if plain.get("state") is not None:  # types, then the transforms' own checks (window sizes against the history)
+        make_state_transforms(env or EnvConfig(), check_section(StateConfig, plain["state"], "state."))
     if plain.get("predict") is not None:  # builds (does not fit) the predictor and its fill
-        p = predict_config(plain["predict"])
+        p = check_section(PredictConfig, plain["predict"], "predict.")
         make_fill(make_predictor(p), AccelerationDataset(p["w"], p["m"], p["max_episodes"]), p)
     if isinstance(plain.get("algo"), Mapping):  # (fig7_alpha's `algo` is a run key: a name)
-        check_algo(str(plain["algo"].get("name")))
-        validate_algo(plain["algo"])
+        check_section(algo_schema(plain["algo"]), plain["algo"], "algo.")
     return env
 
 

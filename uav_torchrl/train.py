@@ -3,7 +3,7 @@
 One readable loop: collect ``frames_per_batch`` steps with the exploring actor (TorchRL ``Collector``),
 store them in a uniform replay buffer, do one DDPG update per collected step (critic, then actor, then
 the soft target update), and log one CSV row per finished episode. Writes ``episodes.csv``, the final
-``actor.pt`` (the weight average with ``algo.actor_average`` > 0) / ``critic.pt`` and a Figure 11/12-style
+``actor.pt`` / ``critic.pt`` and a Figure 11/12-style
 ``training.png`` to the Hydra output folder.
 """
 
@@ -22,42 +22,20 @@ from omegaconf import DictConfig
 from torchrl.collectors import Collector
 from tqdm import tqdm
 
-from uav_torchrl.algos.factory import critic_privileged
+from uav_torchrl.config import TrainConfig, run_keys
 from uav_torchrl.evaluate import COMPARE_FIELDS
 from uav_torchrl.schema import validate_config
-from uav_torchrl.training.logs import LOGGERS, finish, finished_episodes, log_episode, start_logs
+from uav_torchrl.training.logs import finish, finished_episodes, log_episode, start_logs
 from uav_torchrl.training.resume import restore, resume_collection, save_run
 from uav_torchrl.training.run import Stopwatch, build_run
-from uav_torchrl.training.update import ADAM_IMPLS, ANCHOR_KEY, store, update_round
-from uav_torchrl.validation import Check, boolean, choice, device, integer, number, path_or_null
+from uav_torchrl.training.update import ANCHOR_KEY, store, update_round
+from uav_torchrl.validation import Check
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 
 
-#: every run key of conf/train.yaml and its check (tests/test_bad_inputs.py holds a bad value for each)
-TRAIN_KEYS: dict[str, Check] = {
-    "episodes": integer(1),
-    "num_envs": integer(1),
-    "seed": integer(0),
-    "frames_per_batch": integer(1),
-    "updates_per_frame": number(0, 64),
-    "batch_size": integer(1),
-    "device": device,
-    "adam": choice(*ADAM_IMPLS),
-    "buffer_size": integer(1),
-    "warmup_frames": integer(0),
-    "checkpoint_every": integer(1),
-    "resume": path_or_null,
-    "use_predictor": boolean,
-    "eval_every": integer(0),
-    "eval_episodes": integer(1),
-    "eval_suite_seed": integer(0),
-    "final_eval_episodes": integer(0),
-    "logger": choice(*LOGGERS),
-    "wandb_online": boolean,
-    "progress": boolean,
-    "flush_denormal": boolean,
-}
+#: every run key of the training and its check (tests/test_bad_inputs.py holds a bad value for each)
+TRAIN_KEYS: dict[str, Check] = run_keys(TrainConfig)
 
 
 def flush_denormals_on() -> bool:
@@ -84,26 +62,20 @@ def validate(cfg: DictConfig) -> None:
     validate_config(cfg, TRAIN_KEYS)
     if cfg.batch_size > cfg.buffer_size:
         raise ValueError(f"batch_size={cfg.batch_size}: larger than buffer_size={cfg.buffer_size}")
-    if critic_privileged(cfg.algo) and not int(cfg.env.privileged_blocks):
-        raise ValueError("algo.critic_privileged=True: needs env.privileged_blocks > 0 (the env emits privileged_obs)")
-    if critic_privileged(cfg.algo) and str(cfg.algo.get("loss", "ddpg")) == "td3":
-        raise ValueError(
-            "algo.critic_privileged=True: not with algo.loss=td3 (TorchRL's TD3Loss gives the critic the actor's keys)"
-        )
 
 
 def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     """Run the configured training (Algorithm 1): collect, store, update, log; returns the per-episode rows.
     With ``flush_denormal`` (default) float32 denormals are flushed to zero while it runs (:func:`flush_denormals`)."""
-    with flush_denormals(bool(cfg.get("flush_denormal", True))):
+    with flush_denormals(bool(cfg.flush_denormal)):
         return _train(cfg, out)
 
 
 def _train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     validate(cfg)
     run = build_run(cfg, out)
-    state = restore(run, str(cfg.resume)) if cfg.get("resume") else None
-    anchored = float(cfg.algo.get("prior_weight", 0.0)) > 0
+    state = restore(run, str(cfg.resume)) if cfg.resume else None
+    anchored = float(cfg.algo.prior_weight) > 0
     run.store_anchor = anchored and (len(run.buffer) == 0 or ANCHOR_KEY in run.buffer[:1].keys())
     run.collector = collector = Collector(
         run.env, run.explore, frames_per_batch=int(cfg.frames_per_batch), total_frames=-1,

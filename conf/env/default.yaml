@@ -1,62 +1,14 @@
-# The default environment: the paper's world (conf/env/paper.yaml) with the inputs, filter and reward that the
-# study (docs/study.md) found to help, each a named key marked "beyond the paper" where its value differs.
-# Every algorithm trains, and every policy is evaluated, in it.
-size: 125               # Table 1 M: world is an M x M grid of cells, centres at integer (x, y)
-uav_speed: 3.0          # Table 1 v: UAV speed (cells per unit time)
-omega_max: 1.0          # Table 1: heading-rate action omega in [-omega_max, omega_max] (rad per unit time)
-fov_radius: 12.0        # Table 1 R: FOV = cells with squared distance to the UAV <= R^2
-alpha: 0.015            # Table 1: decay coefficient of the information correlation density, in [0, 1]
-max_steps: 500          # Table 1 T: episode length; truncated=True at step T
-k1: 0.0                   # beyond the paper: no search reward (the paper: 200); the default trains on what is measured, r = r2 + r4
-k2: 5.0                 # Table 1: tracking reward r2 = k2 while the target is observed
-k3: 0.0                   # beyond the paper: no target-loss penalty (the paper: 25)
-k4: 200.0               # Table 1: collision penalty r4 = -k4 (leaving the map or entering an obstacle)
-k5: 0.0                 # beyond the paper: coverage reward r5 = k5 * cells first seen this step / (2 R v dt); 0 = the paper
-k6: 0.0                 # beyond the paper (needs sweep_cue): r6 = k6 * approach to the sweep cue's waypoint / (v dt), target out of view; 0 = the paper
-history_length: 100     # Sec 4.1: UAV positions kept for the state extractor (uav_history)
-dt: 1.0                 # integration step of both unicycle models (paper leaves it open)
-action_accel: false     # true: action = (omega, a), v_{t+1} = v_t + a dt (the paper's full model)
-accel_max: 0.5          # |a| bound when action_accel is true
-speed_range: [1.0, 5.0] # UAV speed clamp when action_accel is true
-num_obstacles: 4        # |Z|: random irregular (star-shaped) polygons per world; 0 = none
-obstacle_radius: [5.0, 12.0]   # vertex distance range from a polygon's centre (cells)
-num_occlusions: 3       # |B|: line-of-sight occlusion polygons per world (passable, block sensing)
-occlusion_radius: [6.0, 12.0]
-polygon_vertices: 7     # vertices per polygon (angles jittered, radii random)
-obstacle_gap: 6.0       # free corridor kept between obstacles' bounding circles (cells)
-placement_tries: 200    # candidate centres per obstacle (x 20 redraws) before a ValueError
-start_clearance: 6.0    # UAV starts at least this far from any obstacle cell and the map border
-sigma_g: 0.05           # std of Gaussian noise on (rho_g, phi_g), Sec 2.1 n_g ~ N(0, sigma_g^2 I)
-sigma_o: 0.05           # std of Gaussian noise on (rho_o, phi_o), Sec 2.1 n_o ~ N(0, sigma_o^2 I)
-target_speed: 0.5       # initial target speed; speed stays in [0, 2 * target_speed] (Fig 8/10 vary it)
-target_controls:        # set L of (acceleration, heading rate) controls of the target's Markov chain
-  - [0.0, 0.0]
-  - [0.0, 0.15]
-  - [0.0, -0.15]
-  - [0.0, 0.4]
-  - [0.0, -0.4]
-target_p_l: 0.9         # p_l: probability of keeping the current control (others share 1 - p_l)
-target_lookahead: 4.0   # velocity-obstacle horizon: the target keeps this free distance ahead (cells)
-compile_fov: false       # torch.compile the per-step FOV kernel: ~1.5x faster steps after ~20 s compiling
-map_bank: 0              # > 0: draw this many maps (obstacles, occlusions) once and reuse them on resets: cheaper resets, fewer maps; not with the evaluation suite
-# beyond the paper: a search cue from the information density; 0 = off (the paper)
-search_block: 0          # > 0: emit search_obs = bearing phi_s to the least-visited block of this side (cells)
-search_distance_weight: 0.3  # block score: mean density / uniform + this * distance / size
-search_score: density    # beyond the paper: unseen = score a block by its seen-ever share instead of its density
-sweep_cue: true           # beyond the paper: the bearing phi_s to the coverage sweep's current waypoint in the state (the paper: false)
-sweep_until: always      # with sweep_cue: first_sighting = the cue is 0 once the target has been seen this episode
-sweep_from_step: 0       # with sweep_cue: T > 0 = the cue is 0 before step T, the sweep restarts at step T
-sweep_skip_covered: 0.0  # with sweep_cue: q > 0 = the cursor skips waypoints whose lanes' sample points are >= q covered
-sweep_regions: 1          # the cue sweeps one serpentine over the whole map (the paper's planner: 2 x 2 sub-regions)
-planner_regions: 2        # the coverage planner baseline keeps the paper's 2 x 2 sub-regions
-privileged_blocks: 0      # > 0 (beyond the paper): emit privileged_obs for an asymmetric critic (algo.critic_privileged)
-privileged_coverage: false  # privileged_obs also carries each block's share of never-seen cells (needs privileged_blocks)
-# beyond the paper: the local information density in the actor's state; 0 = off (the paper)
-density_patch: 5          # beyond the paper: a 5 x 5 body-frame sample of the information density, d_0 .. d_24 in the state (the paper: 0)
-density_patch_span: 2.0   # the grid spans +- this many FOV radii ahead/behind and left/right
-coverage_patch: true      # beyond the paper: the density patch also carries its seen-ever flags (the paper: false)
-# beyond the paper: phi_o to the d^-p weighted mean of the obstacle cells within R (no flip in a corner)
-obstacle_bearing_power: 2.0  # beyond the paper: phi_o to the d^-2 weighted mean of the obstacle cells within R, no flip in corners (the paper: 0)
-# beyond the paper: a safety filter on the heading rate; 0 = off (the paper)
-shield_horizon: 2         # beyond the paper: the safety filter on the heading rate, 2 steps ahead (the paper: 0, none)
-shield_rates: 11          # with shield_horizon: candidate rates evenly spread over [-omega_max, omega_max], beside the commanded one
+# The default environment: the paper's (uav_torchrl.envs.EnvConfig, env=paper) with the inputs, filter and reward
+# that the study (docs/study.md) found to help. Every key here is beyond the paper; the paper's value in brackets.
+defaults:
+  - schema
+  - _self_
+k1: 0.0                      # no search reward [200]: the default trains on what is measured, r = r2 + r4
+k3: 0.0                      # no target-loss penalty [25]
+sweep_cue: true              # the bearing phi_s to the coverage sweep's current waypoint in the state [false]
+sweep_regions: 1             # the cue sweeps one serpentine over the whole map [2: the planner's 2 x 2 sub-regions]
+planner_regions: 2           # the coverage planner baseline keeps the paper's 2 x 2 sub-regions [0: follow sweep_regions]
+density_patch: 5             # a 5 x 5 body-frame sample of the information density, d_0 .. d_24, in the state [0]
+coverage_patch: true         # the density patch also carries its seen-ever flags [false]
+obstacle_bearing_power: 2.0  # phi_o to the d^-2 weighted mean of the obstacle cells within R, no flip in corners [0]
+shield_horizon: 2            # the safety filter on the heading rate, 2 steps ahead [0: none]

@@ -22,13 +22,7 @@ CHECKPOINT_FORMAT = 2
 CONFIG_SECTIONS = ("algo", "env", "state", "predict")
 #: env keys that shape what the actor observes: a trained agent is evaluated with its own values
 OBSERVED_ENV_KEYS = (
-    "search_block",
-    "search_distance_weight",
-    "search_score",
     "sweep_cue",
-    "sweep_until",
-    "sweep_from_step",
-    "sweep_skip_covered",
     "sweep_regions",
     "density_patch",
     "density_patch_span",
@@ -63,6 +57,10 @@ def load_checkpoint(path: str | Path, algo_name: str | None, key: str = "resume"
         raise ValueError(f"{key}={str(path)!r}: damaged checkpoint, its config lacks {list(CONFIG_SECTIONS)}")
     if algo_name is not None and state["algo"] != algo_name:
         raise ValueError(f"{key}={str(path)!r}: checkpoint of algo {state['algo']!r}, not {algo_name!r}")
+    try:  # every section as this version's schemas have it (an unknown key or a bad value is damage)
+        check_config_sections(state["config"])
+    except ValueError as err:
+        raise ValueError(f"{key}={str(path)!r}: its config does not fit this version ({err})") from None
     for section in FINITE_SECTIONS:
         bad = next((name for name, t in _tensors(state.get(section)) if not _finite(name, t)), None)
         if bad is not None:
@@ -70,11 +68,22 @@ def load_checkpoint(path: str | Path, algo_name: str | None, key: str = "resume"
     return state
 
 
+def check_config_sections(config: Mapping[str, Any]) -> None:
+    """A checkpoint's config sections against the schemas (:mod:`uav_torchrl.config`); predict may be null."""
+    from uav_torchrl.config import PredictConfig, StateConfig, algo_schema, check_section
+
+    EnvConfig.from_any(config["env"])
+    check_section(StateConfig, config["state"], "state.")
+    if config["predict"] is not None:
+        check_section(PredictConfig, config["predict"], "predict.")
+    check_section(algo_schema(config["algo"]), config["algo"], "algo.")
+
+
 #: what only resuming needs beyond :data:`POLICY_KEYS` (a policy-only export drops these)
 RESUME_KEYS = ("loss", "opt_actor", "opt_critic", "buffer", "noise", "gp_data", "gp_since_fit", "rng", "env_rng")
 #: checkpoint sections whose floating-point tensors must all be finite (networks, optimiser moments, replay data,
 #: the GP); the GP data and an episode in progress hold NaN by design (unused steps), so they are not checked
-FINITE_SECTIONS = ("actor", "actor_average", "loss", "opt_actor", "opt_critic", "buffer", "demos", "predictor")
+FINITE_SECTIONS = ("actor", "loss", "opt_actor", "opt_critic", "buffer", "demos", "predictor")
 
 
 def _tensors(value: Any, name: str = "") -> Iterator[tuple[str, torch.Tensor]]:
@@ -99,7 +108,7 @@ def _finite(name: str, t: torch.Tensor) -> bool:
 
 #: what a trained agent needs (:func:`agent_from_state`; its config, logs and GP): a policy-only export keeps these
 #: and drops what only resuming needs (replay buffers, optimisers, critic and targets, noise and RNG states)
-POLICY_KEYS = ("format", "algo", "config", "rows", "evals", "frames", "updates", "actor", "actor_average", "predictor")
+POLICY_KEYS = ("format", "algo", "config", "rows", "evals", "frames", "updates", "actor", "predictor")
 
 
 def policy_only(state: Mapping[str, Any]) -> dict[str, Any]:
@@ -144,33 +153,10 @@ def load_buffer_state(buffer, state: Mapping[str, Any]) -> None:
     buffer._sampler.load_state_dict(dict(state["sampler"]))
 
 
-#: keys added after checkpoints were first written, with the value that runs as before they existed: a checkpoint
-#: without the key resumes into a run that has that value (any other value is a difference)
-ADDED_KEYS = {
-    "predict.fallback_steps": 0,
-    "env.map_bank": 0,
-    "env.obstacle_bearing_power": 0.0,
-    "algo.actor_average": 0.0,
-    "env.search_score": "density",
-    "algo.spline_grid": "unit",
-    "env.k6": 0.0,
-    "state.search_flag": False,
-    "predict.relocalise_steps": 0,
-    "predict.relocalise_spacing": 20.0,
-}
-#: which of a checkpoint's actors an evaluation flies (evaluate's ``actor_weights``): ``auto`` the run's product (the
-#: weight average where ``algo.actor_average`` > 0 kept one, else the last actor), ``last`` the last actor, ``average``
-#: the average (an error where the run kept none)
-ACTOR_WEIGHTS = ("auto", "last", "average")
-
-
 def _first_difference(prefix: str, saved: Any, now: Any) -> tuple[str, Any, Any] | None:
     if isinstance(saved, Mapping) and isinstance(now, Mapping):
         for k in sorted(set(saved) | set(now), key=str):
-            name = f"{prefix}.{k}"
-            if k not in saved and name in ADDED_KEYS and now[k] == ADDED_KEYS[name]:
-                continue  # written before the key existed, and this run keeps the old behaviour
-            diff = _first_difference(name, saved.get(k), now.get(k))
+            diff = _first_difference(f"{prefix}.{k}", saved.get(k), now.get(k))
             if diff is not None:
                 return diff
         return None
@@ -231,61 +217,25 @@ class TrainedAgent:
         return make_state_transforms(self.env_config(env_config), self.state_config)[-1].feature_names
 
 
-def agent_from_checkpoint(
-    path: str, env_config: EnvConfig, hold_prior: int = 0, actor_weights: str = "auto"
-) -> TrainedAgent:
-    """The trained agent of a training checkpoint; one ValueError naming ``checkpoint`` if it does not fit.
-
-    ``hold_prior`` = K > 0 (beyond the paper; KbDDPG only) flies the prior instead of the trained actor while the
-    target is known and for K steps after it was last seen: ``algo.correction_gate=target state.flag_hold=K``
-    applied to the trained weights at evaluation time; an agent trained with
-    ``correction_gate=target_or_obstacle`` (or ``target_obstacle_search``) keeps its gate, one trained with
-    ``search`` holds ``target_obstacle_search``. K >= max_steps holds the
-    prior from the first sighting to the episode's end. ``actor_weights``: one of :data:`ACTOR_WEIGHTS`."""
-    state = load_checkpoint(path, None, key="checkpoint")
-    return agent_from_state(state, path, env_config, hold_prior, actor_weights)
+def agent_from_checkpoint(path: str, env_config: EnvConfig) -> TrainedAgent:
+    """The trained agent of a training checkpoint; one ValueError naming ``checkpoint`` if it does not fit."""
+    return agent_from_state(load_checkpoint(path, None, key="checkpoint"), path, env_config)
 
 
-def actor_state(state: Mapping[str, Any], path: str, actor_weights: str = "auto") -> Mapping[str, Any]:
-    """The actor weights of a checkpoint that ``actor_weights`` (:data:`ACTOR_WEIGHTS`) names."""
-    average = state.get("actor_average")
-    if actor_weights not in ACTOR_WEIGHTS:
-        raise ValueError(f"actor_weights={actor_weights!r}: expected one of {ACTOR_WEIGHTS}")
-    if actor_weights == "average" and average is None:
-        raise ValueError(
-            f"actor_weights='average': checkpoint={path!r} kept no weight average (trained with algo.actor_average=0)"
-        )
-    return state["actor"] if actor_weights == "last" or average is None else average
-
-
-def agent_from_state(
-    state: Mapping[str, Any], path: str, env_config: EnvConfig, hold_prior: int = 0, actor_weights: str = "auto"
-) -> TrainedAgent:
+def agent_from_state(state: Mapping[str, Any], path: str, env_config: EnvConfig) -> TrainedAgent:
     """:func:`agent_from_checkpoint` of a checkpoint already read by ``load_checkpoint`` (``path`` names it in
     errors): callers that also need its critic or log read the file once."""
     from uav_torchrl.algos.factory import make_actor, make_env
 
     cfg = dict(state["config"])
-    if "frame" not in (cfg["state"] or {}):  # written before state.frame existed: world-frame history
-        cfg["state"] = {**(cfg["state"] or {}), "frame": "world"}
-    trained_algo = dict(cfg["algo"])  # before any evaluation-time change below
-    if hold_prior:
-        name = cfg["algo"].get("name")
-        if name != "kbddpg":
-            raise ValueError(f"hold_prior={hold_prior}: needs a kbddpg checkpoint (a prior to hold), got {name!r}")
-        from uav_torchrl.algos.factory import gate_with_target
-
-        cfg["algo"] = {**cfg["algo"], "correction_gate": gate_with_target(cfg["algo"].get("correction_gate", "none"))}
-        cfg["state"] = {**cfg["state"], "flag_hold": int(hold_prior)}
-    trained_env = EnvConfig.from_any(cfg["env"])  # fills keys added after the checkpoint was written
+    trained_env = EnvConfig.from_any(cfg["env"])
     observed = {k: getattr(trained_env, k) for k in OBSERVED_ENV_KEYS}
     env = make_env(EnvConfig.from_any(env_config, **observed), cfg["state"], num_envs=1, seed=0)  # specs only
     actor = make_actor(cfg["algo"], env)
-    weights = actor_state(state, path, actor_weights)
     try:
-        actor.load_state_dict(weights)
+        actor.load_state_dict(state["actor"])
     except RuntimeError as err:
         raise ValueError(f"checkpoint={path!r}: the actor does not fit this env ({err})") from err
     predict = cfg["predict"] if state.get("predictor") is not None else None
     dynamics = {k: getattr(trained_env, k) for k in DYNAMICS_ENV_KEYS}
-    return TrainedAgent(actor, cfg["state"], predict, state.get("predictor"), observed, trained_algo, dynamics)
+    return TrainedAgent(actor, cfg["state"], predict, state["predictor"], observed, dict(cfg["algo"]), dynamics)

@@ -20,7 +20,7 @@ from tensordict.nn import TensorDictModule
 from torch import nn
 
 from uav_torchrl.algos.checkpoint import TrainedAgent
-from uav_torchrl.algos.factory import OBS, PRIVILEGED, action_bound_of, blocked_mask
+from uav_torchrl.algos.factory import OBS, action_bound_of
 from uav_torchrl.baselines.prior import _PriorHeadingRate
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.transforms import state_feature_names
@@ -104,8 +104,6 @@ def _rollout(
         rec["terminated"].append(nxt["terminated"][:, 0] & alive)
         rec["free"].append((td[OBS][:, flag_columns] == 0).all(dim=1))
         rec["heading"].append(td["uav_heading"][:, 0].clone())
-        if PRIVILEGED in td.keys():  # what an asymmetric critic reads beside the state
-            rec.setdefault("privileged", []).append(td[PRIVILEGED].clone())
         alive = alive & ~nxt["done"][:, 0]
         td = nxt
         if not alive.any():
@@ -145,15 +143,13 @@ def held_out_diagnostics(
     out = dict.fromkeys(DIAGNOSTIC_FIELDS, math.nan)
     if int(valid.sum()) >= 2:
         with torch.no_grad():
-            priv = rec["privileged"][valid].to(dev) if "privileged" in rec else None
-            q = _q(critic, rec["obs"][valid].to(dev), rec["action"][valid].to(dev), priv).cpu()
+            q = _q(critic, rec["obs"][valid].to(dev), rec["action"][valid].to(dev)).cpu()
         ret = g[valid]
         out["critic_corr"] = float(torch.corrcoef(torch.stack((q, ret)))[0, 1])
         out["critic_bias"] = float((q - ret).mean()) / reward_scale
         out["critic_rel_bias"] = float((q - ret).mean() / ret.std().clamp(min=1e-9))
     alive = rec["alive"]
     obs, act = rec["obs"][alive], rec["action"][alive]
-    priv = rec["privileged"][alive].to(dev) if "privileged" in rec else None
     omega_max = float(env_config.omega_max)
     start_bound = action_bound_of(start)
     if start_bound is not None:  # the start's own raw output (a prior with a cue term saturates where it steers)
@@ -178,22 +174,17 @@ def held_out_diagnostics(
         if "phi_s" in names:  # a search cue in the state: does the learned correction steer by it?
             out["correction_cue_r"] = pearson_r(correction[free], obs[free, names.index("phi_s")])
     out["prior_saturated_share"] = float((raw0.abs() > omega_max).float().mean())
-    out["critic_dead_units"] = dead_unit_share(critic, obs.to(dev), act.to(dev), priv)
+    out["critic_dead_units"] = dead_unit_share(critic, obs.to(dev), act.to(dev))
     bound = action_bound_of(actor)
     if bound is not None:  # where the actor's gradient dQ/da * da/draw is zeroed by the bound
         obs = obs.to(dev)
         with torch.no_grad():
             raw = bound.raw(obs)
-        a = torch.maximum(torch.minimum(raw, bound.high), bound.low).requires_grad_(True)
-        (dq,) = torch.autograd.grad(_q(critic, obs, a, priv).sum(), a)
-        blocked = blocked_mask(raw, bound.low, bound.high, -dq, bound.mode == "inward")
-        out["bound_blocked_share"] = float(blocked.float().mean())
+        out["bound_blocked_share"] = float(((raw < bound.low) | (raw > bound.high)).float().mean())
     return out
 
 
-def dead_unit_share(
-    critic: TensorDictModule, obs: torch.Tensor, action: torch.Tensor, privileged: torch.Tensor | None = None
-) -> float:
+def dead_unit_share(critic: TensorDictModule, obs: torch.Tensor, action: torch.Tensor) -> float:
     """Share of the critic's ReLU hidden units (all layers together) that output 0 on every one of the given
     (state, action) pairs: dead units, which no longer learn (their Adam moments decay into float32
     denormals, see ``flush_denormal``). For a leaky ReLU, the units below 0 on every pair (they learn
@@ -203,7 +194,7 @@ def dead_unit_share(
     hooks = [m.register_forward_hook(lambda _m, _i, out: outputs.append(out.detach())) for m in relus]
     try:
         with torch.no_grad():
-            _q(critic, obs, action, privileged)
+            _q(critic, obs, action)
     finally:
         for h in hooks:
             h.remove()
@@ -234,12 +225,8 @@ def pearson_r(x: torch.Tensor, y: torch.Tensor) -> float:
     return float(torch.corrcoef(torch.stack((x.double(), y.double())))[0, 1])
 
 
-def _q(
-    critic: TensorDictModule, obs: torch.Tensor, action: torch.Tensor, privileged: torch.Tensor | None = None
-) -> torch.Tensor:
+def _q(critic: TensorDictModule, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
     td = TensorDict({OBS: obs, "action": action}, batch_size=[obs.shape[0]])
-    if privileged is not None:
-        td.set(PRIVILEGED, privileged)
     return critic(td)["state_action_value"].squeeze(-1)
 
 
@@ -302,8 +289,6 @@ def action_gradient_check(
             a = td["action"][:, :1]
             taken = (a + sign * delta).clamp(lo, hi)
             start = {"obs": td[OBS].clone(), "taken": taken, "alive": alive.clone()}
-            if PRIVILEGED in td.keys():
-                start["privileged"] = td[PRIVILEGED].clone()
             action = td["action"].clone()
             action[:, :1] = taken
             td.set("action", action)
@@ -328,7 +313,7 @@ def action_gradient_check(
     if int(ok.sum()) < 3:
         return out
     first = slice(0, None, copies), slice(1, None, copies)  # the +/- copies of each pair's repetition 0
-    q = _q(critic, start["obs"], start["taken"], start.get("privileged"))
+    q = _q(critic, start["obs"], start["taken"])
     critic_fd = ((q[first[0]] - q[first[1]]) / step[:, 0])[ok]
     mc_all = ((ret[plus] - ret[minus]).reshape(pairs, repeats) * reward_scale / step)[ok]
     mc_fd = mc_all.mean(dim=1)

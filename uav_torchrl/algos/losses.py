@@ -14,7 +14,7 @@ from torch import nn
 from torchrl.modules import ValueOperator
 from torchrl.objectives import DDPGLoss, SoftUpdate
 
-LOSSES = ("ddpg", "td3")  # algo.loss: the actor-critic objective around the same actor and critic
+from uav_torchrl.config import LOSSES
 
 
 def make_loss(

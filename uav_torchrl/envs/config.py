@@ -14,11 +14,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-#: when the sweep cue (``env.sweep_cue``) stops speaking: never, or once the target has been seen this episode
-SWEEP_UNTIL = ("always", "first_sighting")
-#: what the search cue's block score (``env.search_block``) reads: Phi (recently seen) or the never-seen share
-SEARCH_SCORES = ("density", "unseen")
-
 
 def _default_target_controls() -> list[list[float]]:
     # (acceleration, heading rate) pairs of the target's Markov chain (Sec 2.2, set L).
@@ -41,7 +36,6 @@ class EnvConfig:
     k3: float = 25.0  # target-loss penalty coefficient
     k4: float = 200.0  # collision penalty coefficient
     k5: float = 0.0  # beyond the paper: coverage reward r5 = k5 * cells first seen this step / (2 R v dt)
-    k6: float = 0.0  # beyond the paper: sweep reward r6 = k6 * approach to the sweep waypoint / (v dt)
     history_length: int = 100  # UAV positions kept for the state extractor (Sec 4.1)
     # --- left open by the paper: our choices -----------------------------------------------
     dt: float = 1.0  # integration step of both unicycle models
@@ -64,19 +58,10 @@ class EnvConfig:
     target_lookahead: float = 4.0  # velocity-obstacle horizon: free distance the target keeps ahead
     compile_fov: bool = False  # torch.compile the per-step FOV kernel (~1.5x faster steps, ~20 s to compile)
     map_bank: int = 0  # > 0: draw this many maps at construction and reuse them on resets (0: a new map each reset)
-    # --- beyond the paper: a search cue read from the information density --------------
-    search_block: int = 0  # > 0: emit search_obs, the bearing to the least-visited block of this side (cells)
-    search_distance_weight: float = 0.3  # block score: mean density / uniform + this * distance / M
-    search_score: str = "density"  # "unseen" scores a block by its seen-ever share (1 - never-seen share)
+    # --- beyond the paper: the coverage sweep's bearing in the state ---------------------
     sweep_cue: bool = False  # true: emit search_obs, the bearing to the coverage sweep's current waypoint
-    sweep_until: str = "always"  # "first_sighting": the sweep cue is 0 once the target has been seen this episode
-    sweep_from_step: int = 0  # T > 0: the sweep cue is 0 before step T; at step T the sweep restarts
-    sweep_skip_covered: float = 0.0  # q > 0: the cursor skips waypoints whose lanes are >= q covered
     sweep_regions: int = 2  # sub-regions per side of the sweep, the cue's and the coverage planner's
     planner_regions: int = 0  # the coverage planner's sub-regions per side instead (0: sweep_regions)
-    # --- beyond the paper: what an asymmetric critic sees and the actor does not -------------
-    privileged_blocks: int = 0  # > 0: emit privileged_obs (B x B block means of Phi, true target offset, pose, time)
-    privileged_coverage: bool = False  # privileged_obs also carries the B x B blocks' never-seen shares
     # --- beyond the paper: the local information density in the actor's state -----
     density_patch: int = 0  # K > 0: emit density_obs, Phi sampled on a K x K grid in the UAV's body frame
     density_patch_span: float = 2.0  # the grid spans +- this many FOV radii ahead/behind and left/right
@@ -151,7 +136,7 @@ class EnvConfig:
             bad("alpha", "must lie in [0, 1]")
         if number("max_steps", integer=True) <= 0:
             bad("max_steps", "must be positive")
-        for key in ("k1", "k2", "k3", "k4", "k5", "k6"):
+        for key in ("k1", "k2", "k3", "k4", "k5"):
             if number(key) < 0:
                 bad(key, "must be non-negative (penalties are applied with a minus sign)")
         if number("history_length", integer=True) < 1:
@@ -206,42 +191,12 @@ class EnvConfig:
             bad("compile_fov", "must be true or false")
         if not 0 <= number("map_bank", integer=True) <= 10_000:  # the bank holds 2 x map_bank x size^2 bytes
             bad("map_bank", "must lie in [0, 10000] (0: a new map on every reset)")
-        if not 0 <= number("search_block", integer=True) <= self.size:
-            bad("search_block", f"must lie in [0, size = {self.size}] (0: off)")
-        if number("search_distance_weight") < 0:
-            bad("search_distance_weight", "must be non-negative")
-        if self.search_score not in SEARCH_SCORES:
-            bad("search_score", f"must be one of {SEARCH_SCORES}")
-        if self.search_score != "density" and self.search_block == 0:
-            bad("search_score", "needs env.search_block > 0 (it scores the search cue's blocks)")
         if not isinstance(self.sweep_cue, bool):
             bad("sweep_cue", "must be true or false")
-        if self.sweep_cue and self.search_block > 0:
-            bad("sweep_cue", f"is a second search cue: set env.search_block={self.search_block} to 0 or this to false")
-        if self.sweep_until not in SWEEP_UNTIL:
-            bad("sweep_until", f"must be one of {SWEEP_UNTIL}")
-        if self.sweep_until != "always" and not self.sweep_cue:
-            bad("sweep_until", "needs env.sweep_cue=true (it says when the sweep cue stops)")
-        if not 0 <= number("sweep_from_step", integer=True) < self.max_steps:
-            bad("sweep_from_step", f"must lie in [0, max_steps = {self.max_steps}) (0: the sweep from the first step)")
-        if self.sweep_from_step > 0 and not self.sweep_cue:
-            bad("sweep_from_step", "needs env.sweep_cue=true (it says when the sweep cue starts)")
-        if not 0.0 <= number("sweep_skip_covered") <= 1.0:
-            bad("sweep_skip_covered", "must lie in [0, 1] (0: off, the planner's cursor)")
-        if self.sweep_skip_covered > 0 and not self.sweep_cue:
-            bad("sweep_skip_covered", "needs env.sweep_cue=true (it changes the sweep cue's cursor)")
         if number("sweep_regions", integer=True) < 1:
             bad("sweep_regions", "must be at least 1")
         if number("planner_regions", integer=True) < 0:
             bad("planner_regions", "must be at least 0 (0: the planner follows env.sweep_regions)")
-        if self.k6 > 0 and not self.sweep_cue:
-            bad("k6", "needs env.sweep_cue=true (r6 pays for progress toward the sweep cue's waypoint)")
-        if not 0 <= number("privileged_blocks", integer=True) <= min(16, self.size):
-            bad("privileged_blocks", f"must lie in [0, {min(16, self.size)}] (0: off)")
-        if not isinstance(self.privileged_coverage, bool):
-            bad("privileged_coverage", "must be true or false")
-        if self.privileged_coverage and self.privileged_blocks == 0:
-            bad("privileged_coverage", "needs env.privileged_blocks > 0 (it shares the privileged blocks)")
         if not 0 <= number("density_patch", integer=True) <= 15:
             bad("density_patch", "must lie in [0, 15] (0: off)")
         if number("density_patch_span") <= 0:

@@ -54,7 +54,7 @@ class UAVSearchTrackEnv(TensorDictIO, WorldGeneration, BeyondPaperExtras, WorldI
         ``target_position``, ``entropy`` (H_t), ``coverage``, ``step_count`` and
         ``reward_terms`` (search, tracking, loss, collision).
       * ``target_unseen_steps``: steps since the target was last in view (0 while it is; max_steps + 1
-        before the first sighting of the episode), for ``state.flag_hold``.
+        before the first sighting of the episode), for ``state.search_flag``.
     """
 
     batch_locked = True
@@ -142,12 +142,6 @@ class UAVSearchTrackEnv(TensorDictIO, WorldGeneration, BeyondPaperExtras, WorldI
         }
         self._last: dict[str, torch.Tensor] | None = None
         self._sweep = CoverageSweep(cfg, cfg.sweep_regions, device=dev) if cfg.sweep_cue else None
-        self._lane_cells = None  # env.sweep_skip_covered: the cells sampled along each waypoint's two lanes
-        if self._sweep is not None and cfg.sweep_skip_covered > 0:
-            self._lane_cells = self._sweep.lane_points().round().long().clamp(0, m - 1)
-        self._block_pool, self._block_centre = self._search_blocks(m, cfg.search_block, dev)
-        b = cfg.privileged_blocks  # B x B blocks of about M / B cells (the last may be shorter)
-        self._priv_pool = self._search_blocks(m, math.ceil(m / b), dev)[0] if b > 0 else None
         self._make_specs()
         # Lay out every world now: impossible obstacle settings fail here, at construction (the bank first).
         self._bank = self._layout(cfg.map_bank) if cfg.map_bank else None
@@ -413,8 +407,6 @@ class UAVSearchTrackEnv(TensorDictIO, WorldGeneration, BeyondPaperExtras, WorldI
             "collision": (-cfg.k4 * collided.float())[:, None],
             # beyond the paper: r5 = k5 per step's worth of never-seen cells (a straight flight's 2 R v dt new cells)
             "coverage": (cfg.k5 * fresh / (2 * cfg.fov_radius * cfg.uav_speed * cfg.dt))[:, None],
-            # beyond the paper: r6 = k6 per step of full-speed approach to the sweep cue's waypoint
-            "sweep": self._sweep_reward(old, pos)[:, None],
         }
         self._state = st
         self._last = sense

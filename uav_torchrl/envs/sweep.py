@@ -91,32 +91,6 @@ class CoverageSweep:
             deadline = torch.where(advance, self.deadline(pos, wp), deadline)
         return wp, deadline
 
-    def lane_points(self, samples: int = 8) -> torch.Tensor:
-        """[K, 2, samples, 2]: points evenly along the segment into each waypoint (from the previous one) and
-        out of it (to the next), the two lanes a waypoint joins; the cycle wraps."""
-        wps = self.waypoints
-        prev, nxt = wps.roll(1, dims=0), wps.roll(-1, dims=0)
-        f = torch.linspace(0.0, 1.0, samples, device=wps.device)[None, :, None]
-        into = prev[:, None, :] + f * (wps - prev)[:, None, :]
-        out = wps[:, None, :] + f * (nxt - wps)[:, None, :]
-        return torch.stack((into, out), dim=1)
-
-    @staticmethod
-    def skip_covered(wp: torch.Tensor, covered: torch.Tensor) -> torch.Tensor:
-        """``env.sweep_skip_covered`` (beyond the paper): the first waypoint at or after ``wp`` [n] (cyclic)
-        that is not ``covered`` [n, K] (both lanes it joins already seen); ``wp`` itself if all are."""
-        k = covered.shape[1]
-        order = (wp[:, None] + torch.arange(k, device=wp.device)[None, :]) % k  # [n, K] the cycle from wp
-        open_ = ~covered.gather(1, order)
-        first = open_.long().argmax(dim=1)  # 0 where none is open (or wp itself is)
-        return order.gather(1, first[:, None]).squeeze(1)
-
-    def start_uncovered(self, pos: torch.Tensor, covered: torch.Tensor) -> torch.Tensor:
-        """The nearest waypoint [n] to ``pos`` [n, 2] among those not ``covered`` [n, K] (all if all are)."""
-        dist = torch.cdist(pos, self.waypoints)
-        none_open = covered.all(dim=1, keepdim=True)
-        return dist.masked_fill(covered & ~none_open, float("inf")).argmin(dim=1)
-
     def bearing(self, wp: torch.Tensor, pos: torch.Tensor, heading: torch.Tensor) -> torch.Tensor:
         """Bearing [n] of waypoint ``wp`` relative to the heading."""
         rel = self.waypoints[wp] - pos

@@ -9,9 +9,8 @@ import torch
 from tensordict import TensorDict
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 
-#: coverage (k5) and sweep (k6): beyond the paper (0 in it)
-REWARD_TERMS = ("search", "tracking", "loss", "collision", "coverage", "sweep")
-PRIVILEGED_EXTRA = 7  # privileged_obs entries before the density blocks: target offset (2), pose (4), time (1)
+#: Sec 3.4's r1 .. r4, then coverage (k5): beyond the paper (0 in it)
+REWARD_TERMS = ("search", "tracking", "loss", "collision", "coverage")
 
 
 class TensorDictIO:
@@ -46,13 +45,10 @@ class TensorDictIO:
             shape=shape,
             device=dev,
         )
-        if cfg.search_block > 0 or cfg.sweep_cue:
+        if cfg.sweep_cue:
             self.observation_spec["search_obs"] = real(1)
         if cfg.density_patch > 0:
             self.observation_spec["density_obs"] = real(cfg.density_cells)
-        if cfg.privileged_blocks > 0:
-            blocks = len(self._priv_pool) ** 2 * (2 if cfg.privileged_coverage else 1)
-            self.observation_spec["privileged_obs"] = real(PRIVILEGED_EXTRA + blocks)
         if cfg.action_accel:
             low = torch.tensor([-cfg.omega_max, -cfg.accel_max], device=dev).expand(n, 2)
         else:
@@ -98,13 +94,8 @@ class TensorDictIO:
             batch_size=[n],
             device=dev,
         )
-        if self.config.search_block > 0:
-            td.set("search_obs", self._search_bearing(st["uav_pos"], st["uav_theta"]))
         if self._sweep is not None:
-            cue = self._sweep.bearing(st["sweep_wp"], st["uav_pos"], st["uav_theta"])[:, None]
-            td.set("search_obs", cue * self._sweep_speaks(st)[:, None].to(cue.dtype))
+            td.set("search_obs", self._sweep.bearing(st["sweep_wp"], st["uav_pos"], st["uav_theta"])[:, None])
         if self.config.density_patch > 0:
             td.set("density_obs", self._density_patch(st["uav_pos"], st["uav_theta"]))
-        if self._priv_pool is not None:
-            td.set("privileged_obs", self._privileged(st))
         return td

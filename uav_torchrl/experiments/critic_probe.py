@@ -108,10 +108,8 @@ def critic_probe(cfg: DictConfig | dict[str, Any]) -> dict[str, Any]:
     agent = agent_from_checkpoint(str(cfg["checkpoint"]), env_config)
     if cfg["actor"] == "start":
         agent = start_agent_from_checkpoint(str(cfg["checkpoint"]), env_config, agent, algo)
-    if algo.get("critic_privileged"):
-        raise ValueError(f"checkpoint={cfg['checkpoint']!r}: critic_probe does not rebuild an asymmetric critic")
     gamma = float(algo["gamma"]) if cfg["gamma"] is None else float(cfg["gamma"])
-    scale = float(algo.get("reward_scale", 1.0))
+    scale = float(algo["reward_scale"])
     data = collect(
         agent, env_config, int(cfg["worlds"]), int(cfg["episodes"]), float(cfg["sigma"]), int(cfg["seed"]), scale
     )

@@ -42,8 +42,7 @@ def diagnose(
 
     state = load_checkpoint(checkpoint, None, key="checkpoint")
     refuse_policy_only(state, checkpoint, "checkpoint", "critic to diagnose")
-    trained_env = state["config"].get("env") or {}  # an asymmetric critic needs the env's privileged_obs
-    env_config = EnvConfig.from_any(env, privileged_blocks=int(trained_env.get("privileged_blocks", 0)))
+    env_config = EnvConfig.from_any(env)
     agent = agent_from_state(state, checkpoint, env_config)  # the file is read once
     cfg = state["config"]
     shell = make_env(agent.env_config(env_config), agent.state_config, num_envs=1, seed=0)  # its observed keys

@@ -1,5 +1,5 @@
 """Policy networks: the KAN actor with an embedded prior policy (KbDDPG, Sec 3.5)."""
 
-from .kan_prior import SPLINE_GRIDS, LeanKAN, build_prior_kan, parse_prior, stretch_angle_grids
+from .kan_prior import LeanKAN, build_prior_kan, parse_prior
 
-__all__ = ["SPLINE_GRIDS", "LeanKAN", "build_prior_kan", "parse_prior", "stretch_angle_grids"]
+__all__ = ["LeanKAN", "build_prior_kan", "parse_prior"]

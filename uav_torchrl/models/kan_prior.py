@@ -42,26 +42,6 @@ def parse_prior(expr: str | sympy.Expr, feature_names: Sequence[str]) -> sympy.E
     return parsed
 
 
-#: ``algo.spline_grid``: ``unit`` keeps pykan's grid on [-1, 1] for every input (the paper's pykan default);
-#: ``angles`` stretches the first layer's grid of the bearing inputs (phi_*, radians in [-pi, pi]) by pi, so the
-#: trainable edges' B-splines span the bearings they read (on [-1, 1] a bearing beyond +-2.2 falls off the support)
-SPLINE_GRIDS = ("unit", "angles")
-
-
-def stretch_angle_grids(model: nn.Module, feature_names: Sequence[str], spline_grid: str = "unit") -> nn.Module:
-    """``model`` (a pykan KAN over ``feature_names``) with its first layer's grid rows of the ``phi_*`` inputs
-    scaled by pi where ``spline_grid`` is ``angles`` (beyond the paper); the grid stays uniform.
-    Only the trainable B-spline edges read the grid: a compiled prior's symbolic edges are unchanged."""
-    if spline_grid not in SPLINE_GRIDS:
-        raise ValueError(f"algo.spline_grid={spline_grid!r}: expected one of {SPLINE_GRIDS}")
-    if spline_grid == "angles":
-        ids = model.input_id.long().tolist()  # layer 0's input j reads feature ids[j]
-        rows = [j for j, i in enumerate(ids) if feature_names[i].startswith("phi_")]
-        with torch.no_grad():
-            model.act_fun[0].grid[rows] *= torch.pi
-    return model
-
-
 def build_prior_kan(
     expr: str | sympy.Expr, feature_names: Sequence[str], extra_nodes: int = 2, grid: int = 5, k: int = 3, seed: int = 0
 ):  # -> kan.MultKAN

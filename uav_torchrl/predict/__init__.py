@@ -1,13 +1,12 @@
 """GP prediction of a lost target's motion (Sec 3.3) and the search/track/predict mode switch."""
 
 from .data import AccelerationDataset, second_difference, sliding_pairs
-from .factory import PREDICT_KEYS, make_fill, make_predictor, predict_config
+from .factory import make_fill, make_predictor, predict_config
 from .fill import PREDICT, SEARCH, TRACK, TargetPredictorFill
 from .gp import GPAccelerationPredictor, integrate
 
 __all__ = [
     "PREDICT",
-    "PREDICT_KEYS",
     "SEARCH",
     "TRACK",
     "AccelerationDataset",

@@ -6,40 +6,17 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from uav_torchrl.config import PredictConfig, check_section
+
 from .data import AccelerationDataset
 from .fill import TargetPredictorFill
 from .gp import GPAccelerationPredictor
 
-#: the keys of ``conf/predict/paper.yaml`` (``default.yaml`` composes to the same keys)
-PREDICT_KEYS = (
-    "w",
-    "m",
-    "m_max",
-    "max_episodes",
-    "sigma_thresh",
-    "lengthscale",
-    "noise",
-    "learn_subset",
-    "learn_iters",
-    "fit_pairs",
-    "refit_every",
-    "accel_window",
-    "velocity_window",
-    "fallback_steps",
-    "relocalise_steps",
-    "relocalise_spacing",
-)
-
 
 def predict_config(p: Mapping[str, Any]) -> dict[str, Any]:
-    """The ``predict`` keys as a plain dict; an unknown or missing key is one ValueError naming it."""
-    unknown = sorted(set(p) - set(PREDICT_KEYS))
-    if unknown:
-        raise ValueError(f"predict.{unknown[0]}={p[unknown[0]]!r}: unknown predictor key")
-    missing = [k for k in PREDICT_KEYS if k not in p]
-    if missing:
-        raise ValueError(f"predict.{missing[0]}: missing predictor key")
-    return {k: p[k] for k in PREDICT_KEYS}
+    """The ``predict`` keys as a plain dict (:class:`uav_torchrl.config.PredictConfig`; keys left out take its
+    defaults, the paper's); an unknown key or a bad value is one ValueError naming it."""
+    return check_section(PredictConfig, p, "predict.")
 
 
 def make_predictor(p: Mapping[str, Any], seed: int = 0) -> GPAccelerationPredictor:
@@ -62,8 +39,8 @@ def make_fill(
         fit_pairs=p["fit_pairs"],
         velocity_window=p["velocity_window"],
         accel_window=p["accel_window"],
-        fallback_steps=int(p.get("fallback_steps", 0)),  # absent in checkpoints written before the key
-        relocalise_steps=int(p.get("relocalise_steps", 0)),  # likewise
-        relocalise_spacing=float(p.get("relocalise_spacing", 20.0)),
+        fallback_steps=int(p["fallback_steps"]),
+        relocalise_steps=int(p["relocalise_steps"]),
+        relocalise_spacing=float(p["relocalise_spacing"]),
         **kw,
     )

@@ -45,7 +45,6 @@ LOG_FIELDS = (
 EVAL_FIELDS = ("coverage", "search_success_rate", "tracking_steps", "collision_rate", "episode_reward")
 #: held-out diagnostics logged beside each evaluation (uav_torchrl.algos.diagnostics)
 DIAG_EPISODES, DIAG_SEED = 8, 90_000
-LOGGERS = ("csv", "tensorboard", "wandb", "none")
 
 
 def make_logger(cfg: DictConfig, out: Path):
@@ -96,7 +95,7 @@ def evaluate_now(run: Run) -> None:
     t0 = time.perf_counter()
     cfg, fill, logger, step = run.cfg, run.fill, run.logger, len(run.rows)
     gp = fill.predictor.state_dict() if fill is not None else None
-    agent = TrainedAgent(run.product, run.config["state"], run.config["predict"], gp)
+    agent = TrainedAgent(run.actor, run.config["state"], run.config["predict"], gp)
     summary, _ = evaluate_policy(
         "trained", run.env_config, int(cfg.eval_episodes), suite_seed=int(cfg.eval_suite_seed), agent=agent
     )
@@ -107,7 +106,7 @@ def evaluate_now(run: Run) -> None:
             logger.log_scalar(f"eval/{k}", row[k], step=step)
     sync_critic(run.loss, run.critic)
     diag = held_out_diagnostics(
-        run.product,
+        run.actor,
         run.critic,
         agent,
         run.env_config,
@@ -115,7 +114,7 @@ def evaluate_now(run: Run) -> None:
         DIAG_SEED,
         float(run.algo.gamma),
         num_windows=int(cfg.state.num_windows),
-        reward_scale=float(run.algo.get("reward_scale", 1.0)),
+        reward_scale=float(run.algo.reward_scale),
         start=run.start_actor if run.algo.name == "kbddpg" else None,  # KbDDPG: pi0 is its compiled prior
     )
     row.update(diag)
@@ -180,7 +179,7 @@ def finish(run: Run) -> None:
     cfg, out, clock = run.cfg, run.out, run.clock
     wall, policy_seconds = run.wall(), run.policy_clock.seconds
     sync_critic(run.loss, run.critic)
-    for name, module in (("actor.pt", run.product), ("critic.pt", run.critic)):
+    for name, module in (("actor.pt", run.actor), ("critic.pt", run.critic)):
         atomic_torch_save(module.state_dict(), out / name)
     env_s = clock["collect_s"] - policy_seconds
     timing = {
@@ -202,7 +201,7 @@ def finish(run: Run) -> None:
     if int(cfg.final_eval_episodes):  # the same (final) GP predictor behind both: only the actor differs
         gp = run.fill.predictor.state_dict() if run.fill is not None else None
         agents = [
-            TrainedAgent(a, run.config["state"], run.config["predict"], gp) for a in (run.start_actor, run.product)
+            TrainedAgent(a, run.config["state"], run.config["predict"], gp) for a in (run.start_actor, run.actor)
         ]
         result = compare_to_start(*agents, run.env_config, int(cfg.final_eval_episodes), int(cfg.eval_suite_seed))
         write_json(out / "before_after.json", result)

@@ -28,8 +28,6 @@ def restore(run: Run, path: str) -> dict[str, Any]:
         if run.demos is not None:
             load_buffer_state(run.demos, state["demos"])
         run.explore[1].load_state_dict(state["noise"])
-        if run.average is not None:
-            run.average.load_state_dict(state["actor_average"])
         if run.fill is not None:
             run.fill.predictor.load_state_dict(state["predictor"])
             state["gp_dataset"] = AccelerationDataset.from_state_dict(state["gp_data"])
@@ -96,7 +94,6 @@ def save_run(run: Run) -> None:
             "frames": run.frames,
             "updates": run.updates,
             "actor": run.actor.state_dict(),
-            "actor_average": run.average.state_dict() if run.average is not None else None,
             "loss": run.loss.state_dict(),
             "opt_actor": run.opt_actor.state_dict(),
             "opt_critic": run.opt_critic.state_dict(),

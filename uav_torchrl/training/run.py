@@ -15,7 +15,6 @@ from omegaconf import DictConfig, OmegaConf
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
 from uav_torchrl.algos import make_actor, make_critic, make_env, make_exploration
-from uav_torchrl.algos.averaging import make_average
 from uav_torchrl.algos.factory import critic_params, make_algo_loss
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor, predict_config
@@ -76,7 +75,6 @@ class Run:
     started: float = 0.0  # perf_counter() when this process's training loop began
     policy_clock: Any = None  # Stopwatch on the exploration policy, from policy_before on
     logger: Any = None
-    average: torch.nn.Module | None = None  # algo.actor_average > 0: the EMA of the actor's weights (algos.averaging)
     store_anchor: bool = False  # pi0(s) goes into the buffer (KbDDPG's prior anchor; not in older resumed buffers)
     collector: Any = None  # the TorchRL Collector: its carried observation is part of a checkpoint
     ret: torch.Tensor | None = None  # per world: the reward and tracking steps of the episode in progress
@@ -86,12 +84,6 @@ class Run:
     @property
     def algo(self) -> DictConfig:
         return self.cfg.algo
-
-    @property
-    def product(self) -> torch.nn.Module:
-        """The actor the run hands on (periodic and final evaluations, checkpoint agent): the averaged one when
-        ``algo.actor_average`` > 0, else the last."""
-        return self.average if self.average is not None else self.actor
 
     def wall(self) -> float:
         """Training wall seconds so far, the resumed-from run's included."""
@@ -109,14 +101,14 @@ def build_run(cfg: DictConfig, out: Path) -> Run:
     if config["predict"] is not None:  # Sec 3.3: GP fill, refitted between episodes on the data so far
         p = config["predict"]
         fill = make_fill(make_predictor(p, int(cfg.seed)), AccelerationDataset(p["w"], p["m"], p["max_episodes"]), p)
-    device = resolve_device("device", cfg.get("device", "cpu"))
+    device = resolve_device("device", cfg.device)
     env = make_env(env_config, config["state"], int(cfg.num_envs), int(cfg.seed), fill, device=device)
     actor, critic = make_actor(algo, env).to(device), make_critic(algo, env).to(device)
     start_actor = copy.deepcopy(actor)
     loss, updater = make_algo_loss(actor, critic, algo)
     explore = make_exploration(actor, env, algo)
     betas = tuple(float(b) for b in algo.betas)
-    adam = str(cfg.get("adam", "fused"))
+    adam = str(cfg.adam)
     opt_actor = make_adam(loss.actor_network_params.flatten_keys().values(), algo.lr_actor, betas, adam)
     opt_critic = make_adam(critic_params(loss).flatten_keys().values(), algo.lr_critic, betas, adam)
     buffer = TensorDictReplayBuffer(
@@ -125,14 +117,12 @@ def build_run(cfg: DictConfig, out: Path) -> Run:
     demos, n_demo = None, 0
     if algo.name == "ddpgfd":
         demos = TensorDictReplayBuffer(storage=LazyTensorStorage(int(cfg.buffer_size), device=device))
-        demos.extend(collect_demonstrations(env, int(algo.demo_episodes), int(cfg.buffer_size), algo))
+        demos.extend(collect_demonstrations(env, int(algo.demo_episodes), int(cfg.buffer_size)))
         n_demo = max(1, round(float(algo.demo_ratio) * int(cfg.batch_size)))
         buffer = TensorDictReplayBuffer(
             storage=LazyTensorStorage(int(cfg.buffer_size), device=device), batch_size=int(cfg.batch_size) - n_demo
         )
-    run = Run(
+    return Run(
         cfg, out, env_config, config, fill, env, actor, critic, start_actor, loss, updater, explore,
         opt_actor, opt_critic, buffer, demos, n_demo,
     )  # fmt: skip
-    run.average = make_average(actor, float(algo.get("actor_average", 0.0)))
-    return run

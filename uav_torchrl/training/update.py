@@ -6,12 +6,9 @@ import math
 from typing import TYPE_CHECKING
 
 import torch
-from omegaconf import DictConfig
 from tensordict import TensorDictBase
 
-from uav_torchrl.algos.averaging import update_average
-from uav_torchrl.algos.factory import OBS, PRIVILEGED, bound_stats, capture_actions, critic_privileged, loss_parts
-from uav_torchrl.algos.nstep import STEPS_KEY, n_step_transitions
+from uav_torchrl.algos.factory import OBS, bound_stats, capture_actions, loss_parts
 from uav_torchrl.baselines import PriorPolicy
 
 if TYPE_CHECKING:
@@ -23,8 +20,6 @@ UPDATE_DIAGNOSTICS = ("q_pred", "q_target", "actor_grad_norm", "zero_grad_share"
 #: what the replay buffer keeps of a transition: all DDPGLoss reads (the raw env keys, e.g. the 100-point
 #: UAV history, would make a 100k buffer and its checkpoint ~15x larger)
 BUFFER_KEYS = (OBS, "action", ("next", OBS), ("next", "reward"), ("next", "done"), ("next", "terminated"))
-#: torch.optim.Adam implementations (``adam=``): fused (one kernel, ~4x faster steps on this CPU), foreach, for_loop
-ADAM_IMPLS = ("fused", "foreach", "for_loop")
 #: KbDDPG's prior anchor pi0(s), computed once per stored transition rather than once per update
 ANCHOR_KEY = "anchor_action"
 
@@ -35,27 +30,16 @@ def make_adam(params, lr: float, betas: tuple[float, ...], impl: str = "fused") 
     return torch.optim.Adam(params, lr=lr, betas=betas, **kw)
 
 
-def buffer_keys(algo: DictConfig) -> tuple:
-    """What a stored transition holds: with n-step targets also their length k (``steps_to_next_obs``),
-    with an asymmetric critic also ``privileged_obs`` (now and next)."""
-    keys = BUFFER_KEYS + ((STEPS_KEY,) if int(algo.get("n_step", 1)) > 1 else ())
-    return keys + ((PRIVILEGED, ("next", PRIVILEGED)) if critic_privileged(algo) else ())
+def to_transitions(data: TensorDictBase) -> TensorDictBase:
+    """A ``[worlds, time]`` batch as the flat transitions the replay buffer stores (``BUFFER_KEYS`` only)."""
+    return data.reshape(-1).select(*BUFFER_KEYS)
 
 
-def to_transitions(data: TensorDictBase, algo: DictConfig) -> TensorDictBase:
-    """A ``[worlds, time]`` batch as the flat transitions the replay buffer stores (n-step ones if
-    ``algo.n_step`` > 1)."""
-    n_step = int(algo.get("n_step", 1))
-    if n_step > 1:
-        data = n_step_transitions(data, float(algo.gamma), n_step)
-    return data.reshape(-1).select(*buffer_keys(algo))
-
-
-def collect_demonstrations(env, episodes: int, max_frames: int, algo: DictConfig) -> TensorDictBase:
+def collect_demonstrations(env, episodes: int, max_frames: int) -> TensorDictBase:
     """Transitions of the prior policy (the demonstrator of DDPGfD here), ``episodes`` per world."""
     prior = PriorPolicy(omega_max=env.base_env.config.omega_max)
     data = env.rollout(env.base_env.config.max_steps * episodes, prior, break_when_any_done=False)
-    return to_transitions(data, algo)[:max_frames]
+    return to_transitions(data)[:max_frames]
 
 
 def update(
@@ -130,7 +114,7 @@ def update(
 
 def store(run: Run, data: TensorDictBase) -> None:
     """The batch's transitions into the replay buffer (with KbDDPG's prior anchor pi0(s) where it is used)."""
-    stored = to_transitions(data, run.algo)
+    stored = to_transitions(data)
     if run.store_anchor:
         with torch.no_grad():
             stored.set(ANCHOR_KEY, run.start_actor(stored.select(OBS).clone())["action"])
@@ -144,8 +128,8 @@ def update_round(run: Run, new_frames: int) -> None:
     cfg, algo = run.cfg, run.algo
     if len(run.buffer) < max(int(cfg.warmup_frames), int(cfg.batch_size)):
         return
-    actor_from = int(cfg.warmup_frames) + int(algo.get("actor_delay_frames", 0))
-    policy_delay = int(algo.get("policy_delay", 1))
+    actor_from = int(cfg.warmup_frames) + int(algo.actor_delay_frames)
+    policy_delay = int(algo.policy_delay)
     run.update_carry += new_frames * float(cfg.updates_per_frame)
     for _ in range(int(run.update_carry)):
         demo = run.demos.sample(run.n_demo) if run.demos is not None else None  # before the batch: RNG order
@@ -156,14 +140,12 @@ def update_round(run: Run, new_frames: int) -> None:
             run.opt_critic,
             run.buffer.sample(),
             demo,
-            float(algo.get("bc_weight", 0.0)),
+            float(algo.bc_weight) if demo is not None else 0.0,
             train_actor=run.frames >= actor_from and run.updates % policy_delay == 0,
-            reward_scale=float(algo.get("reward_scale", 1.0)),
+            reward_scale=float(algo.reward_scale),
             anchor=run.start_actor,
-            anchor_weight=float(algo.get("prior_weight", 0.0)),
+            anchor_weight=float(algo.prior_weight),
         )
-        if run.average is not None:
-            update_average(run.average, run.actor, float(algo.actor_average))
         run.losses = {k: result[k] for k in ("loss_value", "loss_actor")}
         for k in UPDATE_DIAGNOSTICS:
             run.diag_sum[k] += result[k]

@@ -7,6 +7,7 @@ from typing import Any
 
 from torchrl.envs.transforms import Compose, Transform
 
+from uav_torchrl.config import StateConfig, check_section
 from uav_torchrl.envs import EnvConfig
 
 from .state import (
@@ -18,20 +19,6 @@ from .state import (
     window_sizes,
 )
 
-#: conf/state/default.yaml (a test keeps them equal); conf/state/paper.yaml differs in ``frame="world"``, the
-#: frame of every checkpoint written before the key existed (agent_from_checkpoint fills it in)
-STATE_DEFAULTS: dict[str, Any] = {
-    "w0": 1,
-    "d": 4,
-    "u": 3,
-    "num_windows": 12,
-    "normalise": True,
-    "frame": "body",
-    "density_gate": False,
-    "flag_hold": 0,
-    "search_flag": False,
-}
-
 
 def make_state_transforms(
     env_config: EnvConfig,
@@ -39,7 +26,8 @@ def make_state_transforms(
     predictor_fill: Transform | None = None,
     predicted: bool | None = None,
 ) -> Compose:
-    """[GP fill ->] centring -> dynamic windows -> policy state, from ``state`` keys (``STATE_DEFAULTS``).
+    """[GP fill ->] centring -> dynamic windows -> policy state, from ``state`` keys (:class:`StateConfig`; keys
+    left out take its defaults, the paper's).
 
     With ``normalise`` (default) ranges are divided by R and window means by v * history_length so
     every state entry is O(1); bearings stay in radians (the prior policy reads them unscaled). With a
@@ -48,17 +36,8 @@ def make_state_transforms(
     agent treats the predicted position as the true one (Sec 3.3). ``predicted=True`` without a fill
     builds the same state for an env that already carries the fill transform (evaluation).
     """
-    cfg = dict(STATE_DEFAULTS)
-    for key, val in (state or {}).items():
-        if key not in STATE_DEFAULTS:
-            raise ValueError(f"state.{key}={val!r}: unknown state-extraction key")
-        cfg[key] = val
+    cfg = check_section(StateConfig, state or {}, "state.")
     norm = cfg["normalise"]
-    if not isinstance(norm, bool):
-        raise ValueError(f"state.normalise={norm!r}: must be true or false")
-    if not isinstance(cfg["density_gate"], bool):
-        raise ValueError(f"state.density_gate={cfg['density_gate']!r}: must be true or false")
-    hold = cfg["flag_hold"]  # checked by PolicyObservation (steps the target flag stays on)
     windows = DynamicWindowAverage(cfg["w0"], cfg["d"], cfg["u"], cfg["num_windows"])
     windows.check_history(env_config.history_length)  # at build time, not at the first step
     history_scale = 1.0 / (env_config.uav_speed * env_config.dt * env_config.history_length) if norm else 1.0
@@ -67,13 +46,13 @@ def make_state_transforms(
         predicted = predictor_fill is not None
     flag = "target_known" if predicted else "target_visible"
     keys: tuple[str, ...] = ("h_s", "obstacle_obs", "target_obs", "obstacle_visible", flag)
-    if env_config.search_block > 0 or env_config.sweep_cue:  # beyond the paper: the env's search cue phi_s
+    if env_config.sweep_cue:  # beyond the paper: the env's sweep cue phi_s
         keys += ("search_obs",)
     cells = env_config.density_cells
     if cells:  # beyond the paper: the local density patch d_0 .. after it
         keys += ("density_obs",)
     searching = cfg["search_flag"]  # checked by PolicyObservation
-    if hold or searching:  # beyond the paper: the target flag's hold, the not-yet-seen flag
+    if searching:  # beyond the paper: the not-yet-seen flag
         keys += ("target_unseen_steps",)
     policy_obs = PolicyObservation(
         cfg["num_windows"],
@@ -81,9 +60,6 @@ def make_state_transforms(
         rho_scale=rho_scale,
         in_keys=keys,
         density_cells=cells,
-        density_gate=cfg["density_gate"],
-        flag_hold=hold,
-        cue_gate="target" if env_config.sweep_cue else "free",
         search_flag=searching,
         never_seen_after=env_config.max_steps,
     )
@@ -92,7 +68,6 @@ def make_state_transforms(
 
 
 __all__ = [
-    "STATE_DEFAULTS",
     "DynamicWindowAverage",
     "PolicyObservation",
     "TrajectoryCentering",

@@ -153,20 +153,14 @@ class PolicyObservation(_StatelessTransform):
     target_visible] (Sec 3.1), written to ``out_key``. ``feature_names`` names every column, the
     names a symbolic prior policy may use.
 
-    With a sixth in-key (``search_obs``, the env's ``search_block`` or ``sweep_cue`` cue; beyond the paper) the
-    state ends with ``phi_s``, set to 0 while the target flag or the obstacle flag is on, so a prior ``... + phi_s``
-    steers by it only in free flight, where the paper's prior outputs 0; with ``cue_gate="target"`` (the sweep
-    cue) only while the target flag is on, so ``phi_g - 10*phi_o + 2*phi_s`` is the coverage planner's steering
-    whenever no target is known. With ``density_cells`` > 0 the last
-    in-key is the env's ``density_obs`` (beyond the paper), appended as ``d_0 ..``; a prior that does not name
-    them gives them zero weight, so the start policy is unchanged. ``density_gate`` sets them to 0 (a value
-    the patch never takes) while the target flag or the obstacle flag is on, as for ``phi_s``: the patch then
-    speaks only in free flight and cannot pull a tracking or avoiding UAV away. With ``flag_hold`` = K > 0 (beyond
-    the paper) the last in-key is the env's ``target_unseen_steps`` and the target flag stays 1 for K steps after
-    the target was last seen (the target entries keep their sentinel, so a prior reading them is unchanged).
-    With ``search_flag`` (beyond the paper) the state ends with ``searching``, 1 while the target has not been seen
-    this episode (``target_unseen_steps`` above ``never_seen_after``, the env's max_steps): a flag for
-    ``algo.correction_gate=target_obstacle_search``, which holds the prior until the first sighting.
+    With a sixth in-key (``search_obs``, the env's ``sweep_cue``; beyond the paper) the state then holds
+    ``phi_s``, set to 0 while the target flag is on, so ``phi_g - 10*phi_o + 2*phi_s`` is the coverage planner's
+    steering whenever no target is known. With ``density_cells`` > 0 the next in-key is the env's ``density_obs``
+    (beyond the paper), appended as ``d_0 ..``; a prior that does not name them gives them zero weight, so the
+    start policy is unchanged. With ``search_flag`` (beyond the paper) the last in-key is the env's
+    ``target_unseen_steps`` and the state ends with ``searching``, 1 while the target has not been seen this
+    episode (``target_unseen_steps`` above ``never_seen_after``, the env's max_steps): the flag of
+    ``algo.correction_gate=search``, which holds the prior until the first sighting.
     """
 
     def __init__(
@@ -177,9 +171,6 @@ class PolicyObservation(_StatelessTransform):
         in_keys: Sequence[str] = ("h_s", "obstacle_obs", "target_obs", "obstacle_visible", "target_visible"),
         out_key: str = "policy_observation",
         density_cells: int = 0,
-        density_gate: bool = False,
-        flag_hold: int = 0,
-        cue_gate: str = "free",
         search_flag: bool = False,
         never_seen_after: int = 0,
     ) -> None:
@@ -187,11 +178,7 @@ class PolicyObservation(_StatelessTransform):
         positive_number("state.rho_scale", rho_scale)
         self.num_windows = integer_at_least("state.num_windows", num_windows)
         self.history_scale, self.rho_scale = float(history_scale), float(rho_scale)
-        self.density_cells, self.density_gate = int(density_cells), bool(density_gate)
-        self.flag_hold = integer_at_least("state.flag_hold", flag_hold, minimum=0)
-        if cue_gate not in ("free", "target"):
-            raise ValueError(f"cue_gate={cue_gate!r}: must be 'free' or 'target'")
-        self.cue_gate = cue_gate
+        self.density_cells = int(density_cells)
         if not isinstance(search_flag, bool):
             raise ValueError(f"state.search_flag={search_flag!r}: must be true or false")
         if search_flag and never_seen_after < 1:
@@ -199,12 +186,12 @@ class PolicyObservation(_StatelessTransform):
                 f"never_seen_after={never_seen_after!r}: state.search_flag needs the env's max_steps (>= 1)"
             )
         self.search_flag, self.never_seen_after = search_flag, int(never_seen_after)
-        unseen = self.flag_hold > 0 or search_flag
+        unseen = search_flag
         extra = len(in_keys) - 5 - (self.density_cells > 0) - unseen
         if extra not in (0, 1):
             raise ValueError(
                 f"in_keys={list(in_keys)!r}: expected 5 keys, + 1 with the search cue, + 1 with the density patch,"
-                " + 1 (target_unseen_steps, last) with flag_hold or search_flag"
+                " + 1 (target_unseen_steps, last) with search_flag"
             )
         self.search = extra == 1
         # positions of the optional in-keys, in their fixed order after the five base keys (one place)
@@ -229,9 +216,6 @@ class PolicyObservation(_StatelessTransform):
         obst, tgt = next_tensordict.get(o_key), next_tensordict.get(g_key)
         rho_scale = torch.tensor([self.rho_scale, 1.0], dtype=obst.dtype, device=obst.device)
         flag = next_tensordict.get(tv_key).to(obst.dtype)
-        if self.flag_hold > 0:  # seen (or predicted) now, or seen within the last flag_hold steps
-            recent = next_tensordict.get(self.in_keys[self._at["unseen"]]) <= self.flag_hold
-            flag = torch.maximum(flag, recent.to(obst.dtype))
         parts = [
             next_tensordict.get(h_key) * self.history_scale,
             obst * rho_scale,
@@ -239,14 +223,10 @@ class PolicyObservation(_StatelessTransform):
             next_tensordict.get(ov_key).to(obst.dtype),
             flag,
         ]
-        if self.search or self.density_gate:
-            free = (1 - flag) * (1 - parts[3])  # neither the target nor an obstacle in view
-        if self.search:  # the sweep cue (cue_gate "target") also speaks beside an obstacle, as the planner's goal does
-            speak = (1 - flag) if self.cue_gate == "target" else free
-            parts.append(next_tensordict.get(self.in_keys[self._at["search"]]).to(obst.dtype) * speak)
+        if self.search:  # the sweep cue also speaks beside an obstacle, as the planner's goal does
+            parts.append(next_tensordict.get(self.in_keys[self._at["search"]]).to(obst.dtype) * (1 - flag))
         if self.density_cells > 0:
-            patch = next_tensordict.get(self.in_keys[self._at["density"]]).to(obst.dtype)
-            parts.append(patch * free if self.density_gate else patch)
+            parts.append(next_tensordict.get(self.in_keys[self._at["density"]]).to(obst.dtype))
         if self.search_flag:  # not seen this episode: target_unseen_steps keeps the env's never-seen sentinel
             unseen = next_tensordict.get(self.in_keys[self._at["unseen"]])
             parts.append((unseen > self.never_seen_after).to(obst.dtype))

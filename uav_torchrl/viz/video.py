@@ -14,10 +14,11 @@ from typing import Any
 
 import numpy as np
 
+from uav_torchrl.config import VIDEO_FORMATS
 from uav_torchrl.envs import UAVSearchTrackEnv
 from uav_torchrl.envs.raster import _draw_track
 
-FORMATS = ("mp4", "gif")
+FORMATS = VIDEO_FORMATS
 MODE_COLOURS = {0: (150, 150, 150), 1: (40, 170, 60), 2: (245, 150, 30)}  # search, track, predict
 _PREDICTED = np.array([245, 150, 30], np.uint8)
 BAR = 6  # mode bar height in cells

@@ -10,7 +10,6 @@ env:
   k3: 0.0
   k4: 200.0
   k5: 0.0
-  k6: 0.0
   history_length: 100
   dt: 1.0
   action_accel: false
@@ -48,17 +47,9 @@ env:
   target_lookahead: 4.0
   compile_fov: false
   map_bank: 0
-  search_block: 0
-  search_distance_weight: 0.3
-  search_score: density
   sweep_cue: true
-  sweep_until: always
-  sweep_from_step: 0
-  sweep_skip_covered: 0.0
   sweep_regions: 1
   planner_regions: 2
-  privileged_blocks: 0
-  privileged_coverage: false
   density_patch: 5
   density_patch_span: 2.0
   coverage_patch: true
@@ -72,15 +63,12 @@ state:
   num_windows: 12
   normalise: true
   frame: body
-  density_gate: false
-  flag_hold: 0
   search_flag: true
 algo:
   name: kbddpg
   prior: phi_g - 10*phi_o*target_visible*(1 - sqrt(rho_o)) + 2*phi_s
   extra_nodes: 2
   kan_impl: lean
-  spline_grid: unit
   lr_actor: 0.0005
   lr_critic: 0.002
   betas:
@@ -98,18 +86,12 @@ algo:
   seed: 2
   reward_scale: 0.05
   critic_activation: relu
-  critic_layer_norm: false
-  critic_privileged: false
-  action_bound: clamp
   correction_gate: search
-  avoid_first_range: 0
   loss: ddpg
   policy_delay: 1
-  n_step: 1
   policy_noise: 0.2
   noise_clip: 0.5
   prior_weight: 0.3
-  actor_average: 0.0
 predict:
   w: 20
   m: 10
