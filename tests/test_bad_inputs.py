@@ -47,20 +47,11 @@ ENV_BAD = {
     "target_p_l": 2.0,
     "target_lookahead": -4.0,
     "compile_fov": "fast",
-    "search_block": -1,
-    "search_distance_weight": -0.3,
-    "search_score": "recent",
     "sweep_cue": "yes",
-    "sweep_until": "never",
-    "sweep_from_step": -1,
-    "sweep_skip_covered": 2.0,
     "sweep_regions": 0,
     "planner_regions": -1,
     "k5": -1.0,
-    "k6": -1.0,
     "coverage_patch": "yes",
-    "privileged_blocks": -1,
-    "privileged_coverage": "yes",
     "density_patch": 16,
     "map_bank": -1,
     "density_patch_span": 0.0,
@@ -75,8 +66,6 @@ STATE_BAD = {
     "num_windows": 99,
     "normalise": "yes",
     "frame": "polar",
-    "density_gate": "yes",
-    "flag_hold": -1,
     "search_flag": "yes",
 }
 PREDICT_BAD = {
@@ -102,7 +91,6 @@ ALGO_BAD = {
     "prior": "",
     "extra_nodes": -1,
     "kan_impl": "fast",
-    "spline_grid": "wide",
     "actor_cells": [64, 0],
     "critic_cells": [512, 0],
     "lr_actor": float("nan"),
@@ -117,18 +105,12 @@ ALGO_BAD = {
     "seed": -1,
     "reward_scale": 0.0,
     "critic_activation": "gelu",
-    "critic_layer_norm": "maybe",
-    "critic_privileged": "yes",
-    "action_bound": "soft",
     "correction_gate": "always",
     "loss": "sac",
     "policy_delay": 0,
-    "n_step": 0,
     "policy_noise": -0.2,
     "noise_clip": -0.5,
     "prior_weight": -1.0,
-    "actor_average": 1.0,
-    "avoid_first_range": -3.0,
     "demo_episodes": 0,
     "demo_ratio": 2.0,
     "bc_weight": -1.0,
@@ -172,8 +154,6 @@ RUN_BAD = {
         "progress": "maybe",
         "device": "tpu",
         "compare_start": "yes",
-        "hold_prior": -1,
-        "actor_weights": "best",
         "after_sighting": "always",
         "relocalise_steps": -1,
         "relocalise_spacing": 0.0,
@@ -182,7 +162,7 @@ RUN_BAD = {
     "explain": {"checkpoint": 3, "episodes": 0, "suite_seed": -1, "fit_worlds": 0, "weight_simple": 1.5},
     "prediction": {"profile": "huge", "seed": -1, "event_horizon": 0, "occlusion_radius": [7.0, 4.0]},
     "experiments/fig6_density": {"profile": "huge", "seed": "x"},
-    "experiments/fig7_alpha": {"profile": "huge", "sweep_dir": 5, "algo": "sac", "suite_seed": -1},
+    "experiments/fig7_alpha": {"profile": "huge", "sweep_dir": 5, "policy": "sac", "suite_seed": -1},
     "experiments/fig8_10_search": {"profile": "huge", "checkpoint": 3, "curve_speeds": [0.5, "fast"], "suite_seed": -1},
     "experiments/fig9_targets": {"profile": "huge", "seed": "x"},
     "experiments/fig11_12_training": {"profile": "huge", "sweep_dir": 5, "algos": ["ddpg", "ppo"], "smooth": 0},
@@ -272,7 +252,7 @@ def _keys(entry: str) -> set[str]:
     for key, value in cfg.items():
         if key in GROUPS and isinstance(value, dict):
             keys |= {f"{key}.{k}" for k in value}
-        elif key not in NOT_KEYS:
+        elif key not in NOT_KEYS and key not in GROUPS:  # (a group set to null is not composed)
             keys.add(key)
     return keys
 
@@ -296,20 +276,23 @@ def test_every_key_has_a_bad_value_row(entry):
 
 
 def test_algo_table_covers_every_algo_key():
-    from uav_torchrl.algos.schema import ALGO_KEYS
+    import dataclasses
 
-    assert set(ALGO_BAD) == set(ALGO_KEYS)
+    from uav_torchrl.config import ALGO_SCHEMAS
+
+    assert set(ALGO_BAD) == {f.name for schema in ALGO_SCHEMAS.values() for f in dataclasses.fields(schema)}
 
 
 @pytest.mark.parametrize("entry,key,value", _rows(), ids=lambda x: str(x) if not isinstance(x, list) else "list")
 def test_bad_value_names_key_and_value(entry, key, value):
-    cfg = _good(entry)
+    from uav_torchrl.experiments.common import group_config
+
+    cfg = OmegaConf.create(OmegaConf.to_container(_good(entry), resolve=True))  # untyped: the value reaches the check
     if entry == "train" and key.startswith("algo.demo_"):  # ddpgfd's keys
-        OmegaConf.set_struct(cfg, False)
-        cfg.algo = OmegaConf.merge(OmegaConf.load(CONF / "algo" / "ddpgfd.yaml"), {"seed": 0})
+        cfg.algo = OmegaConf.to_container(group_config("algo", "ddpgfd"))
     OmegaConf.update(cfg, key, value, force_add=True)
     with pytest.raises(ValueError) as err:
-        _validator(entry)(cfg)
+        _validator(entry)(OmegaConf.to_container(cfg))
     message = str(err.value)
     assert re.match(rf"^{re.escape(key)}=", message), message
     assert "\n" not in message.strip()
@@ -317,7 +300,7 @@ def test_bad_value_names_key_and_value(entry, key, value):
 
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    "module,override", [("uav_torchrl.train", "algo.n_step=0"), ("uav_torchrl.evaluate", "env.k4=big")]
+    "module,override", [("uav_torchrl.train", "algo.policy_delay=0"), ("uav_torchrl.evaluate", "env.k4=big")]
 )
 def test_command_line_bad_value_exits_non_zero_and_writes_nothing(tmp_path, module, override):
     from conftest import run_module

@@ -15,9 +15,16 @@ from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def test_yaml_matches_dataclass_defaults():
-    from_yaml = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "env" / "paper.yaml"))
-    assert from_yaml == dataclasses.asdict(EnvConfig())
+def test_the_paper_group_files_are_their_schemas():
+    """env=paper, state=paper and predict=paper are the schemas' defaults (the paper's values), nothing else."""
+    from uav_torchrl.config import PredictConfig, StateConfig
+
+    paper = _compose("train", ["preset=paper"])
+    for group, schema in (("env", EnvConfig), ("state", StateConfig), ("predict", PredictConfig)):
+        assert OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / group / "paper.yaml")) == {
+            "defaults": ["schema", "_self_"]
+        }
+        assert OmegaConf.to_container(paper[group]) == dataclasses.asdict(schema()), group
 
 
 #: the keys where the default set-up differs from the paper's, group by group: each is beyond the paper
@@ -48,11 +55,11 @@ BEYOND_THE_PAPER = {
 
 def test_the_default_is_the_paper_plus_its_named_keys_and_preset_paper_is_the_paper():
     """Two flat set-ups: `python -m uav_torchrl.train` (the default) and `preset=paper` (the paper as written) differ
-    exactly in the keys of BEYOND_THE_PAPER; each group file holds every key itself (no file composes another)."""
+    exactly in the keys of BEYOND_THE_PAPER; each default group file lists just those (over its schema)."""
     default, paper = _compose("train"), _compose("train", ["preset=paper"])
     assert OmegaConf.to_container(paper.env) == dataclasses.asdict(EnvConfig())
     for group, keys in BEYOND_THE_PAPER.items():
-        a, b = OmegaConf.to_container(default[group]), OmegaConf.to_container(paper[group])
+        a, b = (OmegaConf.to_container(c[group], resolve=True) for c in (default, paper))
         assert set(a) == set(b), group
         assert {k: v for k, v in a.items() if b[k] != v} == keys, group
         assert all(b[k] != v for k, v in keys.items()), group
@@ -61,9 +68,9 @@ def test_the_default_is_the_paper_plus_its_named_keys_and_preset_paper_is_the_pa
         k: v for k, v in b.items() if k not in BEYOND_THE_PAPER
     }
     for group, name in (("env", "default"), ("state", "default"), ("predict", "default"), ("algo", "kbddpg")):
-        assert OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / group / f"{name}.yaml")) == OmegaConf.to_container(
-            default[group]
-        )
+        own = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / group / f"{name}.yaml"))
+        own.pop("defaults")  # each default file sets exactly its keys beyond the paper (and the algo's name, seed)
+        assert set(own) - {"name", "seed", "actor_delay_frames"} == set(BEYOND_THE_PAPER[group]), group
     named = {"env": "paper", "state": "paper", "predict": "paper", "algo": "kbddpg_paper"}
     assert OmegaConf.to_container(_compose("train", [f"{g}={n}" for g, n in named.items()])) == b
 
@@ -152,17 +159,15 @@ def test_device_key_resolves_and_names_bad_values():
             resolve_device("device", "cuda")
 
 
-def test_every_algo_yaml_key_has_a_check():
-    from uav_torchrl.algos.schema import ALGO_KEYS, validate_algo
-    from uav_torchrl.experiments.common import group_config
+def test_every_config_key_has_a_check():
+    """Every field of every schema but the algorithm's name (checked against the known algorithms) has its check."""
+    from uav_torchrl.config import ENTRY_SCHEMAS, GROUP_SCHEMAS
 
-    root = Path(__file__).resolve().parent.parent / "conf" / "algo"
-    seen = set()
-    for path in sorted(root.glob("*.yaml")):
-        cfg = OmegaConf.to_container(OmegaConf.merge(group_config("algo", path.stem), {"seed": 0}), resolve=True)
-        validate_algo(cfg)  # the shipped configs pass
-        seen |= set(cfg)
-    assert seen == set(ALGO_KEYS)  # and no check is for a key no config has
+    for schema in [*ENTRY_SCHEMAS.values(), *GROUP_SCHEMAS.values()]:
+        if schema is EnvConfig:
+            continue  # EnvConfig.validate checks every key (tests/test_bad_inputs.py)
+        unchecked = [f.name for f in dataclasses.fields(schema) if "check" not in f.metadata]
+        assert set(unchecked) <= {"name", "env", "state", "algo", "predict"}, (schema.__name__, unchecked)
 
 
 @pytest.mark.parametrize(
@@ -180,31 +185,25 @@ def test_every_algo_yaml_key_has_a_check():
         ("annealing_steps", 0),
         ("reward_scale", 0.0),
         ("critic_activation", "gelu"),
-        ("critic_layer_norm", "maybe"),
-        ("action_bound", "soft"),
         ("correction_gate", "always"),
         ("loss", "sac"),
         ("policy_delay", 0),
         ("prior_weight", -1.0),
-        ("actor_average", 1.0),
-        ("actor_average", -0.1),
         ("demo_ratio", 2.0),
         ("demo_ratio", 1.0),
         ("bc_weight", -1.0),
         ("kan_impl", "fast"),
         ("prior", ""),
+        ("actor_cells", []),
         ("no_such_key", 1),
     ],
 )
 def test_bad_algo_values_are_named(key, value):
-    from uav_torchrl.algos.schema import validate_algo
+    from uav_torchrl.config import DDPGfDConfig, KanAlgoConfig, check_section
 
-    base = OmegaConf.to_container(
-        OmegaConf.merge(OmegaConf.load(Path(__file__).resolve().parent.parent / "conf/algo/ddpgfd.yaml"), {"seed": 0}),
-        resolve=True,
-    )
+    schema = KanAlgoConfig if key in ("extra_nodes", "kan_impl", "prior", "correction_gate") else DDPGfDConfig
     with pytest.raises(ValueError, match=rf"^algo\.{key}="):
-        validate_algo({**base, "prior": "phi_g", "extra_nodes": 2, "kan_impl": "lean", key: value})
+        check_section(schema, {"name": "kbddpg", key: value}, "algo.")
 
 
 def _compose(name: str, overrides: Sequence[str] = (), **over):
@@ -213,9 +212,12 @@ def _compose(name: str, overrides: Sequence[str] = (), **over):
 
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
         cfg = compose(config_name=name, overrides=list(overrides))
+    if not over:
+        return cfg
+    plain = OmegaConf.create(OmegaConf.to_container(cfg, resolve=True))  # untyped: a bad value reaches the check
     for k, v in over.items():
-        OmegaConf.update(cfg, k, v, force_add=True)
-    return cfg
+        OmegaConf.update(plain, k, v, force_add=True)
+    return OmegaConf.to_container(plain)
 
 
 @pytest.mark.parametrize(
@@ -272,7 +274,7 @@ def test_every_experiment_run_key_has_a_check():
         ("experiments/fig11_12_training", "algos", ["ddpg", "ppo"]),
         ("experiments/fig11_12_training", "smooth", 0),
         ("experiments/fig11_12_training", "sweep_dir", 5),
-        ("experiments/fig7_alpha", "algo", "sac"),
+        ("experiments/fig7_alpha", "policy", "sac"),
         ("experiments/fig13_14_scenarios", "obstacles", [2, -1]),
         ("experiments/fig13_14_scenarios", "sizes", []),
         ("experiments/fig13_14_scenarios", "size_steps", [300, 0]),

@@ -7,13 +7,13 @@ import math
 
 import pytest
 import torch
-from conftest import empty_env, flag_inputs
+from conftest import empty_env
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from uav_torchrl.algos.checkpoint import OBSERVED_ENV_KEYS
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
-from uav_torchrl.transforms import PolicyObservation, feature_names_for, make_state_transforms, state_feature_names
+from uav_torchrl.transforms import PolicyObservation, feature_names_for, state_feature_names
 
 
 def brute_force_patch(env: UAVSearchTrackEnv, world: int, pos, theta: float) -> list[float]:
@@ -112,15 +112,3 @@ def test_kbddpg_start_with_the_patch_is_the_prior():
         )
         td = env.step(td)["next"]
     assert (obs[:, -25:] != 0.5).any()  # the patch is in the state, and it moved
-
-
-def test_density_gate_silences_the_patch_outside_free_flight():
-    td = flag_inputs(d=torch.full((3, 4), 0.7))
-    keys = ("h", "o", "g", "ov", "tv", "d")
-    gated = PolicyObservation(1, in_keys=keys, density_cells=4, density_gate=True)(td.clone())["policy_observation"]
-    plain = PolicyObservation(1, in_keys=keys, density_cells=4)(td.clone())["policy_observation"]
-    expected = torch.tensor([[0.7] * 4, [0.0] * 4, [0.0] * 4])  # free flight, obstacle, target in view
-    torch.testing.assert_close(gated[:, -4:], expected)
-    torch.testing.assert_close(plain[:, -4:], torch.full((3, 4), 0.7))
-    with pytest.raises(ValueError, match=r"^state.density_gate="):
-        make_state_transforms(EnvConfig(density_patch=2), {"density_gate": "yes"})

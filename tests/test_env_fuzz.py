@@ -41,9 +41,7 @@ def configs(draw) -> dict:
         "history_length": draw(st.integers(1, 30)),
         "sigma_g": draw(st.floats(0.0, 0.2)),
         "sigma_o": draw(st.floats(0.0, 0.2)),
-        "search_block": 10 if cue == "block" else 0,
-        "sweep_cue": cue.startswith("sweep"),
-        "sweep_until": "first_sighting" if cue == "sweep_first" else "always",
+        "sweep_cue": cue == "sweep",
     }
 
 

@@ -198,7 +198,8 @@ def test_alpha_sweep_takes_only_its_algorithms_checkpoints(tmp_path):
     from uav_torchrl.experiments.fig7_alpha import checkpoints
 
     def ckpt(algo: str, alpha: float) -> dict:  # every field a checkpoint must have, None where this test needs none
-        config = {**dict.fromkeys(CONFIG_SECTIONS), "env": {"alpha": alpha}}
+        config = {"algo": {"name": algo}, "env": {"alpha": alpha}, "state": {}, "predict": None}  # schema defaults
+        assert set(config) == set(CONFIG_SECTIONS)
         return {**dict.fromkeys(POLICY_KEYS + RESUME_KEYS), "format": CHECKPOINT_FORMAT, "algo": algo, "config": config}
 
     runs = [("kbddpg", 0.015, 0, "checkpoint.pt"), ("ddpg", 0.015, 0, "checkpoint.pt")]
@@ -210,7 +211,7 @@ def test_alpha_sweep_takes_only_its_algorithms_checkpoints(tmp_path):
         (d / "resolved_config.yaml").write_text(f"seed: {seed}\n")
     torch.save(ckpt("kbddpg", 0.9), d / "checkpoint.pt")
     profiles = {"full": {"seeds": [0, 1, 2]}}
-    cfg = {"sweep_dir": str(tmp_path / "sweep"), "algo": "kbddpg", "profile": "full", "profiles": profiles}
+    cfg = {"sweep_dir": str(tmp_path / "sweep"), "policy": "kbddpg", "profile": "full", "profiles": profiles}
     cfg = OmegaConf.create(cfg)
     found = checkpoints(cfg, tmp_path)  # a folder with both files: its checkpoint.pt
     assert [(a, s) for a, s, _ in found] == [(0.015, 0), (0.9, 2)]
@@ -222,10 +223,10 @@ def test_alpha_sweep_takes_only_its_algorithms_checkpoints(tmp_path):
     with pytest.raises(ValueError, match=r"sweep/0 and .*again/0 are both kbddpg alpha 0.015 seed 0"):
         checkpoints(cfg, tmp_path)
     cfg.sweep_dir = str(tmp_path / "sweep")
-    cfg.algo = "kan_ddpg"
-    with pytest.raises(ValueError, match="algo='kan_ddpg'"):
+    cfg.policy = "kan_ddpg"
+    with pytest.raises(ValueError, match="policy='kan_ddpg'"):
         checkpoints(cfg, tmp_path)
-    cfg.algo, cfg.profiles.full.seeds = "kbddpg", [5]
+    cfg.policy, cfg.profiles.full.seeds = "kbddpg", [5]
     with pytest.raises(ValueError, match=r"seeds \[5\]"):
         checkpoints(cfg, tmp_path)
 

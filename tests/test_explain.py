@@ -50,28 +50,28 @@ def test_gated_actor_survives_its_checkpoint_and_explains_with_its_gate(tmp_path
     (tmp_path / "run").mkdir()
     train = [
         "algo.prior='phi_g - 10*phi_o'",
-        "algo.correction_gate=target",
+        "algo.correction_gate=search",
         "algo.actor_delay_frames=0",
         "batch_size=16",
     ]
-    train += ["env=paper", "predict=paper", "state.search_flag=false"]  # the 30-column state whose flags the test sets
+    train += ["env=paper", "predict=paper", "state=paper", "state.search_flag=true"]  # a 31-column state, `searching` last
     short = ["episodes=1", "env.max_steps=40", "warmup_frames=16", "final_eval_episodes=0", "eval_every=0"]
     assert run_module("uav_torchrl.train", *train, *short, cwd=tmp_path / "run").returncode == 0
     ckpt = str(tmp_path / "run" / "checkpoint.pt")
     agent = agent_from_checkpoint(ckpt, EnvConfig(max_steps=60))
-    obs = torch.rand(64, 30) * 2 - 1
-    obs[:, 28:] = (torch.rand(64, 2) < 0.5).float()  # the obstacle and target flags
+    obs = torch.rand(64, 31) * 2 - 1
+    obs[:, 28:] = (torch.rand(64, 3) < 0.5).float()  # the obstacle, target and searching flags
     torch.manual_seed(0)
     with torch.no_grad():  # whatever the loaded KAN holds, the rebuilt gate falls back on the prior
         for p in agent.actor.parameters():
             p.add_(0.5 * torch.randn_like(p))
         act = agent.actor.module(obs)
-    on, pi0 = obs[:, 29] == 1, prior_action(obs, 12, 10.0, 1.0)
+    on, pi0 = obs[:, 30] == 1, prior_action(obs, 12, 10.0, 1.0)
     assert torch.allclose(act[on], pi0[on], atol=1e-5)
     assert not torch.allclose(act[~on], pi0[~on], atol=1e-2)
-    result = explain(ckpt, EnvConfig(max_steps=60), episodes=2, fit_worlds=1, out=tmp_path / "explain")
-    assert result["gated_by"] == ["target_visible"]
-    assert "while target_visible = 0; the prior otherwise" in (tmp_path / "explain" / "formula.txt").read_text()
+    result = explain(ckpt, EnvConfig(max_steps=200), episodes=8, fit_worlds=4, out=tmp_path / "explain")
+    assert result["gated_by"] == ["searching"]
+    assert "while searching = 0; the prior otherwise" in (tmp_path / "explain" / "formula.txt").read_text()
 
 
 def test_gate_open_states_are_those_with_every_gate_flag_off():

@@ -27,7 +27,6 @@ def test_make_and_check_env():
         "loss",
         "collision",
         "coverage",
-        "sweep",
     }
     assert env.render().shape == (500, 500, 3)
 

@@ -19,7 +19,7 @@ from uav_torchrl.algos.diagnostics import (
     pearson_r,
     prior_action,
 )
-from uav_torchrl.algos.factory import ActionBound, blocked_mask
+from uav_torchrl.algos.factory import ActionBound
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.training.update import update
@@ -33,42 +33,19 @@ class _Raw(torch.nn.Module):
         return x
 
 
-def _bound_grad(mode: str, raw: list[float], upstream: list[float]) -> tuple[torch.Tensor, torch.Tensor, float]:
+def _bound_grad(raw: list[float], upstream: list[float]) -> tuple[torch.Tensor, torch.Tensor, float]:
     x = torch.tensor(raw)[:, None].requires_grad_(True)
-    bound = ActionBound(_Raw(), torch.tensor([-1.0]), torch.tensor([1.0]), mode)
+    bound = ActionBound(_Raw(), torch.tensor([-1.0]), torch.tensor([1.0]))
     y = bound(x)
     y.backward(torch.tensor(upstream)[:, None])
     return y.detach().squeeze(1), x.grad.squeeze(1), bound.stats["blocked"]
 
 
 def test_clamp_bound_zeroes_the_gradient_outside_the_range():
-    y, g, blocked = _bound_grad("clamp", [-3.0, 0.5, 2.0, 2.0], [1.0, 1.0, 1.0, -1.0])
+    y, g, blocked = _bound_grad([-3.0, 0.5, 2.0, 2.0], [1.0, 1.0, 1.0, -1.0])
     assert torch.equal(y, torch.tensor([-1.0, 0.5, 1.0, 1.0]))
     assert torch.equal(g, torch.tensor([0.0, 1.0, 0.0, 0.0]))
     assert blocked == pytest.approx(0.75)
-
-
-def test_inward_bound_passes_the_gradient_that_points_back_into_the_range():
-    # loss gradient +1 above the bound: a descent step lowers raw (inward) -> passed; -1 pushes out -> blocked
-    y, g, blocked = _bound_grad("inward", [-3.0, -3.0, 0.5, 2.0, 2.0], [-1.0, 1.0, 1.0, 1.0, -1.0])
-    assert torch.equal(y, torch.tensor([-1.0, -1.0, 0.5, 1.0, 1.0]))  # same forward value as clamp
-    assert torch.equal(g, torch.tensor([-1.0, 0.0, 1.0, 1.0, 0.0]))
-    assert blocked == pytest.approx(0.4)
-    assert torch.equal(
-        blocked_mask(torch.tensor([2.0]), torch.tensor([-1.0]), torch.tensor([1.0]), torch.tensor([0.5]), False),
-        torch.tensor([True]),
-    )
-
-
-def test_bad_bound_is_named():
-    with pytest.raises(ValueError, match="algo.action_bound='soft'"):
-        ActionBound(_Raw(), torch.tensor([-1.0]), torch.tensor([1.0]), "soft")
-
-
-def test_action_bound_key_reaches_the_kbddpg_actor():
-    env = make_env(EnvConfig(), None, num_envs=2, seed=0)
-    bounds = [m for m in make_actor({**ALGO, "action_bound": "inward"}, env).modules() if isinstance(m, ActionBound)]
-    assert [b.mode for b in bounds] == ["inward"]
 
 
 @settings(max_examples=40, deadline=None)
@@ -136,7 +113,6 @@ def test_reward_scale_multiplies_the_rewards_the_critic_sees():
     [
         ("critic_activation", "relu", torch.nn.ReLU),
         ("critic_activation", "leaky_relu", torch.nn.LeakyReLU),
-        ("critic_layer_norm", True, torch.nn.LayerNorm),
     ],
 )
 def test_critic_keys_change_the_critic(key, value, layer):
@@ -341,17 +317,17 @@ def test_update_reuses_the_actor_loss_action_and_skips_the_actor_while_delayed()
 
 
 def test_correction_gate_outputs_the_prior_exactly_while_its_flag_is_on():
-    env = make_env(EnvConfig(max_steps=20), None, num_envs=8, seed=0)
-    actor = make_actor({**ALGO, "correction_gate": "target"}, env)
+    env = make_env(EnvConfig(max_steps=20), {"search_flag": True}, num_envs=8, seed=0)
+    actor = make_actor({**ALGO, "correction_gate": "search"}, env)
     (bound,) = [m for m in actor.modules() if isinstance(m, ActionBound)]
     assert not any("_start" in k for k in actor.state_dict())  # the frozen reference is not trained or saved
     batch = env.rollout(20, PriorPolicy(), break_when_any_done=False).reshape(-1)
     obs = batch["policy_observation"].clone()
-    obs[::2, -1], obs[1::2, -1] = 1.0, 0.0  # target flag (the last column) on in every other row
+    obs[::2, -1], obs[1::2, -1] = 1.0, 0.0  # the searching flag (the last column) on in every other row
     torch.manual_seed(0)
     with torch.no_grad():  # the trained correction: move the KAN away from the prior
         for p in actor.parameters():
-            p.add_(0.5 * torch.randn_like(p))
+            p.add_(0.1 * torch.randn_like(p))
     pi0 = prior_action(obs, 12, 10.0, 1.0)
     x = obs.clone().requires_grad_(True)
     out = bound(x)
@@ -371,42 +347,10 @@ def test_correction_gate_outputs_the_prior_exactly_while_its_flag_is_on():
 
 def test_correction_gate_is_kbddpg_only_and_named():
     env = make_env(EnvConfig(max_steps=20), None, num_envs=2, seed=0)
-    with pytest.raises(ValueError, match="algo.correction_gate='target': only KbDDPG"):
-        make_actor({**ALGO, "name": "kan_ddpg", "correction_gate": "target"}, env)
+    with pytest.raises(ValueError, match="algo.correction_gate='search': only KbDDPG"):
+        make_actor({**ALGO, "name": "kan_ddpg", "correction_gate": "search"}, env)
     with pytest.raises(ValueError, match="algo.correction_gate='always'"):
         make_actor({**ALGO, "correction_gate": "always"}, env)
-
-
-def test_avoid_first_range_drops_the_target_term_of_the_gates_prior_near_an_obstacle():
-    """algo.avoid_first_range=D: where the gate holds the prior and an obstacle is in view closer than D cells, the
-    action is clip(-10 phi_o) (the prior with phi_g = 0); farther, or with the gate open, nothing changes."""
-    env = make_env(EnvConfig(max_steps=20), None, num_envs=8, seed=0)
-    names = env.transform[-1].feature_names
-    columns = ("rho_o", "phi_o", "phi_g", "obstacle_visible", "target_visible")
-    rho, phi_o, phi_g, ov, tv = (names.index(c) for c in columns)
-    gate = {**ALGO, "correction_gate": "target_or_obstacle"}
-    actor = make_actor({**gate, "avoid_first_range": 6.0}, env)
-    plain = make_actor(gate, env)
-    (bound,) = [m for m in actor.modules() if isinstance(m, ActionBound)]
-    assert bound.avoid_first.threshold == pytest.approx(6.0 / 12.0)  # the state's rho_o is rho / R
-    obs = env.rollout(20, PriorPolicy(), break_when_any_done=False).reshape(-1)["policy_observation"][:6].clone()
-    obs[:, phi_o], obs[:, phi_g] = 0.05, 1.2  # avoidance -0.5 against a target pull of +1.2: the prior says +0.7
-    obs[:, rho] = torch.tensor([3.0, 5.9, 6.1, 3.0, 3.0, 12.0]) / 12.0
-    obs[:, ov] = torch.tensor([1.0, 1.0, 1.0, 0.0, 1.0, 0.0])
-    obs[:, tv] = torch.tensor([1.0, 0.0, 1.0, 1.0, 1.0, 0.0])
-    with torch.no_grad():
-        for p in [*actor.parameters(), *plain.parameters()]:  # a trained correction, the same in both actors
-            p.add_(0.3 * torch.ones_like(p))
-        out = bound(obs)[:, 0]
-        ref = plain.module(obs)[:, 0]
-    expected = torch.tensor([-0.5, -0.5, 0.7, 0.7, -0.5])  # rows 0, 1, 4: near and in view -> -10 phi_o only
-    torch.testing.assert_close(out[:5], expected, atol=1e-5, rtol=0)
-    torch.testing.assert_close(out[2:4], ref[2:4])  # beyond D, or no obstacle flag: the gate's prior as without the key
-    assert out[5] == ref[5] and abs(float(out[5]) - float(prior_action(obs[5:6], 12, 10.0, 1.0))) > 1e-2  # gate open
-    with pytest.raises(ValueError, match="algo.avoid_first_range=6: needs algo.correction_gate"):
-        make_actor({**ALGO, "avoid_first_range": 6.0}, env)
-    with pytest.raises(ValueError, match="algo.avoid_first_range=6: KbDDPG only"):  # kan_ddpg has no prior to change
-        make_actor({**ALGO, "name": "kan_ddpg", "avoid_first_range": 6.0}, env)
 
 
 @pytest.mark.parametrize("kind", ["ddpg", "td3"])

@@ -1,5 +1,5 @@
-"""``state.search_flag`` and ``algo.correction_gate=target_obstacle_search`` (beyond the paper): the prior is held
-until the episode's first sighting, so training cannot change the search, only what follows a loss."""
+"""``state.search_flag`` and ``algo.correction_gate=search`` (beyond the paper): the prior is held until the
+episode's first sighting, so training cannot change the search, only what follows it."""
 
 from __future__ import annotations
 
@@ -9,12 +9,11 @@ from conftest import flag_inputs, perturbed_gate_rollout
 from test_train import ALGO
 
 from uav_torchrl.algos import make_actor, make_env
-from uav_torchrl.algos.factory import ActionBound
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.transforms import PolicyObservation, feature_names_for, make_state_transforms, state_feature_names
 
-GATE = {**ALGO, "correction_gate": "target_obstacle_search"}
+GATE = {**ALGO, "correction_gate": "search"}
 
 
 def test_searching_column_is_one_only_before_the_first_sighting():
@@ -27,9 +26,6 @@ def test_searching_column_is_one_only_before_the_first_sighting():
     assert feature_names_for(9, searching=True) == obs.feature_names
     assert state[:, -1].tolist() == [1.0, 0.0, 0.0]
     torch.testing.assert_close(state[:, :-1], plain)  # nothing else changes
-    both = PolicyObservation(1, in_keys=keys, flag_hold=10, search_flag=True, never_seen_after=10)
-    held = both(td.clone())["policy_observation"]  # one unseen in-key serves the hold and the flag
-    assert held[:, 7].tolist() == [0.0, 1.0, 1.0] and held[:, -1].tolist() == [1.0, 0.0, 0.0]
 
 
 def test_searching_flag_matches_a_plain_loop_over_sightings():
@@ -46,23 +42,9 @@ def test_searching_flag_matches_a_plain_loop_over_sightings():
             assert float(flag[w, t]) == (0.0 if seen else 1.0), (w, t)
 
 
-def test_gate_holds_the_prior_until_the_first_sighting_and_opens_after_a_loss():
-    td, obs, out, pi0 = perturbed_gate_rollout({"search_flag": True}, GATE, 200)
-    assert obs.shape[-1] == 31
-    searching, free = obs[:, -1] > 0.5, (obs[:, 28:30] < 0.5).all(dim=1)
-    assert (searching & free).any()
-    torch.testing.assert_close(out[searching], pi0[searching], atol=1e-5, rtol=0)  # the search is the prior's
-    lost = ~searching & free  # seen before, now neither target nor obstacle in view: the correction decides
-    assert lost.any() and not torch.allclose(out[lost], pi0[lost], atol=1e-2)
-    env = make_env(EnvConfig(max_steps=200), {"search_flag": True}, num_envs=1, seed=2)
-    ungated = make_actor({**GATE, "correction_gate": "target_or_obstacle"}, env)
-    (plain,) = [m for m in ungated.modules() if isinstance(m, ActionBound)]
-    assert plain.gate_open(obs[searching & free]).all()  # without the new gate the search states are open
-
-
 def test_gate_without_the_flag_and_a_bad_flag_name_their_keys():
     env = make_env(EnvConfig(max_steps=20), None, num_envs=2, seed=0)
-    with pytest.raises(ValueError, match=r"^algo.correction_gate='target_obstacle_search': .*state.search_flag=true"):
+    with pytest.raises(ValueError, match=r"^algo.correction_gate='search': .*state.search_flag=true"):
         make_actor(GATE, env)
     with pytest.raises(ValueError, match=r"^never_seen_after=0: state.search_flag needs the env's max_steps"):
         PolicyObservation(1, in_keys=("h", "o", "g", "ov", "tv", "u"), search_flag=True)
@@ -71,25 +53,9 @@ def test_gate_without_the_flag_and_a_bad_flag_name_their_keys():
 
 
 def test_search_gate_holds_only_the_search():
-    gate = {**GATE, "correction_gate": "search"}
-    td, obs, out, pi0 = perturbed_gate_rollout({"search_flag": True}, gate, 200)
+    td, obs, out, pi0 = perturbed_gate_rollout({"search_flag": True}, GATE, 200)
     searching, obstacle, known = obs[:, -1] > 0.5, obs[:, 28] > 0.5, obs[:, 29] > 0.5
     assert searching.any()
     torch.testing.assert_close(out[searching], pi0[searching], atol=1e-5, rtol=0)
     for after in (known & ~obstacle, known & obstacle, ~known & obstacle & ~searching):  # after the first sighting
         assert after.any() and not torch.allclose(out[after], pi0[after], atol=1e-2)
-
-
-def test_hold_prior_adds_the_target_flag_to_the_trained_gate():
-    from uav_torchrl.algos.factory import GATES, gate_with_target
-
-    expected = {
-        "none": "target",
-        "target": "target",
-        "target_or_obstacle": "target_or_obstacle",
-        "target_obstacle_search": "target_obstacle_search",
-        "search": "target_obstacle_search",
-    }
-    assert {g: gate_with_target(g) for g in GATES} == expected
-    for gate, held in expected.items():
-        assert {"target_visible", *GATES[gate]} <= set(GATES[held])

@@ -71,19 +71,13 @@ def test_prior_with_the_sweep_cue_steers_as_the_planner_while_no_target_is_seen(
 def test_the_sweep_cue_is_zeroed_only_while_the_target_is_known():
     td = flag_inputs(s=torch.full((3, 1), 0.7))  # free flight, obstacle in view, target in view
     keys = ("h", "o", "g", "ov", "tv", "s")
-    sweep = PolicyObservation(1, in_keys=keys, cue_gate="target")(td.clone())["policy_observation"][:, -1]
-    block = PolicyObservation(1, in_keys=keys)(td.clone())["policy_observation"][:, -1]
+    sweep = PolicyObservation(1, in_keys=keys)(td.clone())["policy_observation"][:, -1]
     assert sweep.tolist() == pytest.approx([0.7, 0.7, 0.0])
-    assert block.tolist() == pytest.approx([0.7, 0.0, 0.0])  # the block cue: free flight only
-    with pytest.raises(ValueError, match="cue_gate='both'"):
-        PolicyObservation(1, in_keys=keys, cue_gate="both")
 
 
 def test_sweep_cue_is_off_by_default_and_validated():
     assert "search_obs" not in empty_env().reset().keys()
     assert "search_obs" in empty_env(sweep_cue=True).reset().keys()
-    with pytest.raises(ValueError, match=r"^env.sweep_cue=True: is a second search cue"):
-        EnvConfig(sweep_cue=True, search_block=20).validate()
     with pytest.raises(ValueError, match=r"^env.sweep_cue='yes'"):
         EnvConfig(sweep_cue="yes").validate()
 
@@ -123,33 +117,6 @@ def test_policy_shift_is_measured_from_the_actors_own_start_with_a_cue_prior():
     # saturation read off the start's own output: where the clamp blocks the untrained actor, exactly
     assert own["prior_saturated_share"] == pytest.approx(own["bound_blocked_share"])
     assert own["prior_saturated_share"] > paper["prior_saturated_share"]  # the sweep term saturates at lane ends
-
-
-def test_sweep_until_first_sighting_silences_the_cue_once_the_target_was_seen():
-    kw = {"num_envs": 6, "seed": 4, "sweep_cue": True, "max_steps": 200, "sigma_g": 0.0}
-    always, first = UAVSearchTrackEnv(**kw), UAVSearchTrackEnv(**kw, sweep_until="first_sighting")
-    ta, tf = always.reset(), first.reset()
-    seen = torch.zeros(6, dtype=torch.bool)
-    checked_before = checked_after = 0
-    for _ in range(199):
-        seen |= tf["target_visible"][:, 0]
-        cue_a, cue_f = ta["search_obs"][:, 0], tf["search_obs"][:, 0]
-        assert torch.equal(cue_f[~seen], cue_a[~seen])  # the same sweep until the first sighting ...
-        assert (cue_f[seen] == 0).all()  # ... and silent from it on, seen again or not
-        checked_before += int((~seen & (cue_a != 0)).sum())
-        checked_after += int((seen & (cue_a != 0) & ~tf["target_visible"][:, 0]).sum())
-        action = torch.sin(torch.arange(6.0)[:, None] + ta["step_count"].float())  # the same actions in both
-        ta["action"], tf["action"] = action, action.clone()
-        ta, tf = always.step(ta)["next"], first.step(tf)["next"]
-    assert checked_before > 100 and checked_after > 20  # both phases were exercised
-
-
-def test_sweep_until_is_validated():
-    assert EnvConfig().sweep_until == "always"
-    with pytest.raises(ValueError, match=r"^env.sweep_until='never': must be one of"):
-        EnvConfig(sweep_cue=True, sweep_until="never").validate()
-    with pytest.raises(ValueError, match=r"^env.sweep_until='first_sighting': needs env.sweep_cue=true"):
-        EnvConfig(sweep_until="first_sighting").validate()
 
 
 def test_with_sensing_noise_the_sweep_prior_and_the_planner_differ_only_at_the_range_boundary():

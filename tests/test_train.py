@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import os
 from pathlib import Path
@@ -63,13 +64,13 @@ def test_updates_lower_the_critic_loss_on_a_fixed_batch():
 
 def cfg_for(**over):
     """The composed training config (Hydra's compose API) with ``over`` applied."""
-    from pathlib import Path
 
     from hydra import compose, initialize_config_dir
 
     conf = Path(__file__).resolve().parent.parent / "conf"
     with initialize_config_dir(config_dir=str(conf), version_base=None):
         cfg = compose(config_name="train")
+    cfg = OmegaConf.create(OmegaConf.to_container(cfg))  # untyped (interpolations kept): a bad value reaches the check
     for k, v in over.items():
         OmegaConf.update(cfg, k, v)
     return cfg
@@ -216,25 +217,6 @@ def test_check_same_config_names_the_first_differing_key():
         check_same_config(saved, {**saved["config"], "predict": {"w": 20}}, "c.pt")
 
 
-def test_a_checkpoint_older_than_a_key_resumes_only_at_the_value_that_runs_as_before():
-    from uav_torchrl.algos import check_same_config
-
-    saved = {"config": {"algo": {"name": "kbddpg"}, "env": {"size": 125}, "state": {}, "predict": {"w": 20}}}
-    old_way = {
-        "algo": {"name": "kbddpg"},
-        "env": {"size": 125, "obstacle_bearing_power": 0.0, "map_bank": 0},
-        "state": {},
-        "predict": {"w": 20, "fallback_steps": 0},
-    }
-    check_same_config(saved, old_way, "c.pt")  # the keys the checkpoint lacks hold their old behaviour
-    for section, key, value in (("env", "obstacle_bearing_power", 2.0), ("predict", "fallback_steps", 20)):
-        now = {**old_way, section: {**old_way[section], key: value}}
-        with pytest.raises(ValueError, match=rf"{section}.{key}=None, this run has {value}"):
-            check_same_config(saved, now, "c.pt")
-    with pytest.raises(ValueError, match=r"env.sigma_o=None"):  # any other key the checkpoint lacks differs
-        check_same_config(saved, {**old_way, "env": {**old_way["env"], "sigma_o": 0.05}}, "c.pt")
-
-
 def test_actor_delay_updates_the_critic_only():
     env = make_env(EnvConfig(max_steps=20), None, num_envs=4, seed=0)
     actor, critic = make_actor(ALGO, env), make_critic(ALGO, env)
@@ -309,7 +291,9 @@ def test_bad_checkpoints_are_refused(tmp_path):
     from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT, CONFIG_SECTIONS, POLICY_KEYS, RESUME_KEYS
 
     good = tmp_path / "c.pt"
-    fields = {**dict.fromkeys(POLICY_KEYS + RESUME_KEYS), "config": dict.fromkeys(CONFIG_SECTIONS)}
+    config = {"algo": {"name": "ddpg"}, "env": {}, "state": {}, "predict": None}  # the schemas' defaults
+    assert set(config) == set(CONFIG_SECTIONS)
+    fields = {**dict.fromkeys(POLICY_KEYS + RESUME_KEYS), "config": config}
     save_checkpoint(good, {**fields, "format": CHECKPOINT_FORMAT, "algo": "ddpg", "rows": []})
     assert load_checkpoint(good, "ddpg")["algo"] == "ddpg"
     with pytest.raises(ValueError, match="not 'kbddpg'"):
@@ -349,7 +333,7 @@ def test_an_evaluation_flies_the_checkpoints_env_unless_told_otherwise():
     from uav_torchrl.evaluate import env_as_trained
 
     trained = {"size": 60, "alpha": 0.02, "shield_horizon": 2}
-    paper = OmegaConf.to_container(OmegaConf.load(Path(__file__).resolve().parent.parent / "conf/env/paper.yaml"))
+    paper = dataclasses.asdict(EnvConfig())  # env=paper
     assert (env_as_trained(trained, paper, []).size, env_as_trained(trained, paper, []).alpha) == (60, 0.02)
     told = env_as_trained(trained, {**paper, "size": 80}, ["env.size=80", "episodes=4"])
     assert (told.size, told.alpha, told.shield_horizon) == (80, 0.02, 2)

@@ -134,16 +134,16 @@ def test_unknown_state_key():
         make_state_transforms(UAVSearchTrackEnv(num_envs=1, seed=0).config, {"width": 3})
 
 
-def test_state_yaml_matches_defaults():
-    from pathlib import Path
+def test_state_groups_are_the_schema_and_its_two_keys():
+    import dataclasses
 
     from omegaconf import OmegaConf
 
+    from uav_torchrl.config import StateConfig
     from uav_torchrl.experiments.common import group_config
-    from uav_torchrl.transforms import STATE_DEFAULTS
 
-    path = Path(__file__).resolve().parent.parent / "conf" / "state" / "default.yaml"
-    # the default is STATE_DEFAULTS with the search flag
-    assert OmegaConf.to_container(group_config("state", "default")) == {**STATE_DEFAULTS, "search_flag": True}
-    paper = OmegaConf.to_container(OmegaConf.load(path.with_name("paper.yaml")))
-    assert paper == {**STATE_DEFAULTS, "frame": "world"}
+    paper = dataclasses.asdict(StateConfig())
+    assert OmegaConf.to_container(group_config("state", "paper")) == paper
+    assert OmegaConf.to_container(group_config("state", "default")) == {**paper, "frame": "body", "search_flag": True}
+
+

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING, OmegaConf
+from omegaconf import MISSING, DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from uav_torchrl.envs import EnvConfig
@@ -280,7 +280,9 @@ def register() -> None:
     cs = ConfigStore.instance()
     for (group, name), node in GROUP_SCHEMAS.items():
         cs.store(group=group, name=name, node=node)
-    for name, node in ENTRY_SCHEMAS.items():
+    from uav_torchrl.experiment_config import EXPERIMENT_SCHEMAS
+
+    for name, node in {**ENTRY_SCHEMAS, **EXPERIMENT_SCHEMAS}.items():
         cs.store(name=f"{name}_schema", node=node)
 
 
@@ -295,6 +297,8 @@ def run_keys(schema: type) -> dict[str, Check]:
 def check_section(schema: type, values: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     """``values`` checked against ``schema``: each key known, each value of its type and range; returns the values
     with the schema's defaults filled in. One ValueError ``'<prefix><key>=<value>: why'`` for the first bad key."""
+    if isinstance(values, DictConfig):  # plain lists and dicts for the checks
+        values = OmegaConf.to_container(values, resolve=True)  # type: ignore[assignment]
     known = {f.name: f for f in dataclasses.fields(schema)}
     for key, value in values.items():
         if key not in known:
@@ -314,6 +318,11 @@ def check_section(schema: type, values: Mapping[str, Any], prefix: str = "") -> 
     if missing:
         raise ValueError(f"{prefix}{missing[0]}=???: must be given")
     return out  # type: ignore[return-value]
+
+
+def algo_config(algo: Mapping[str, Any]) -> dict[str, Any]:
+    """``algo`` checked against its algorithm's schema, the keys left out at the schema's defaults (the paper's)."""
+    return check_section(algo_schema(algo), algo, "algo.")
 
 
 def algo_schema(algo: Mapping[str, Any]) -> type[AlgoConfig]:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import io
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -33,11 +33,11 @@ from uav_torchrl.algos import agent_from_checkpoint
 from uav_torchrl.algos.checkpoint import TrainedAgent
 from uav_torchrl.algos.diagnostics import _rollout, prior_action
 from uav_torchrl.algos.factory import OBS, ActionBound, action_bound_of
+from uav_torchrl.config import ExplainConfig, run_keys
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.files import atomic_write, pyplot, save_figure, write_json
 from uav_torchrl.models import LeanKAN
-from uav_torchrl.schema import validate_config
-from uav_torchrl.validation import integer, number, path_or_null
+from uav_torchrl.schema import plain_config, validate_config
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 #: candidate functions per edge (pykan's SYMBOLIC_LIB names): affine, low powers, the common saturations
@@ -207,7 +207,7 @@ def explain(
         if len(fit_states) < 2 or len(check_states) < 2:
             raise ValueError(
                 f"fit_worlds={fit_worlds}: fewer than 2 states with the correction gate open in the fit or check "
-                "worlds (the target or an obstacle was always in view); use more fit_worlds"
+                "worlds (the gate held the prior throughout); use more fit_worlds"
             )
     names = agent.state_names(env_config)
     pick = torch.randperm(len(fit_states), generator=torch.Generator().manual_seed(0))[:MAX_FIT_STATES]
@@ -215,7 +215,7 @@ def explain(
     expr = formula_of(model, names)
     formula_net: torch.nn.Module = FormulaPolicy(expr, names, bound.low, bound.high)
     if bound.gate_columns:  # algo.correction_gate: the formula speaks where the actor's gate is open
-        gates = {"gate_columns": bound.gate_columns, "start": bound.start, "avoid_first": bound.avoid_first}
+        gates = {"gate_columns": bound.gate_columns, "start": bound.start}
         formula_net = ActionBound(formula_net, bound.low, bound.high, **gates)
     with torch.no_grad():
         agreement = _agreement(agent.actor.module(check_states), formula_net(check_states))
@@ -292,19 +292,14 @@ def format_report(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-EXPLAIN_KEYS = {
-    "checkpoint": path_or_null,
-    "episodes": integer(1),
-    "suite_seed": integer(0),
-    "fit_worlds": integer(1),
-    "weight_simple": number(0.0, 1.0),
-}
+#: the run keys of the explanation and their checks (uav_torchrl.config.ExplainConfig)
+EXPLAIN_KEYS = run_keys(ExplainConfig)
 
 
-def validate(cfg: DictConfig) -> None:
+def validate(cfg: Mapping[str, Any] | DictConfig) -> None:
     """One ValueError naming the first bad key (a checkpoint is required)."""
     validate_config(cfg, EXPLAIN_KEYS)
-    if not cfg.get("checkpoint"):
+    if not plain_config(cfg)["checkpoint"]:
         raise ValueError("checkpoint=None: give the checkpoint.pt of a trained kbddpg or kan_ddpg run")
 
 

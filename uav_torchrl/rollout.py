@@ -13,12 +13,12 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 from tensordict.nn import TensorDictModuleBase
 
+from uav_torchrl.config import RolloutConfig, run_keys
 from uav_torchrl.envs import UAVSearchTrackEnv
 from uav_torchrl.episodes import run_batch
 from uav_torchrl.files import write_json
-from uav_torchrl.policies import POLICIES, make_policy
+from uav_torchrl.policies import make_policy
 from uav_torchrl.schema import validate_config
-from uav_torchrl.validation import boolean, choice, integer, number
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 
@@ -42,14 +42,8 @@ def run_episodes(
     }
 
 
-#: the run keys of conf/rollout.yaml and their checks (env.* keys are EnvConfig's)
-ROLLOUT_KEYS = {
-    "num_envs": integer(1),
-    "seed": integer(0),
-    "policy": choice(*POLICIES),
-    "k_p": number(0),
-    "picture": boolean,
-}
+#: the run keys of the rollout and their checks (uav_torchrl.config.RolloutConfig; env.* keys are EnvConfig's)
+ROLLOUT_KEYS = run_keys(RolloutConfig)
 
 
 def validate(cfg: DictConfig) -> None:

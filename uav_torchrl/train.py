@@ -13,8 +13,9 @@ import contextlib
 import json
 import math
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
+from typing import Any
 
 import hydra
 import torch
@@ -24,7 +25,7 @@ from tqdm import tqdm
 
 from uav_torchrl.config import TrainConfig, run_keys
 from uav_torchrl.evaluate import COMPARE_FIELDS
-from uav_torchrl.schema import validate_config
+from uav_torchrl.schema import plain_config, validate_config
 from uav_torchrl.training.logs import finish, finished_episodes, log_episode, start_logs
 from uav_torchrl.training.resume import restore, resume_collection, save_run
 from uav_torchrl.training.run import Stopwatch, build_run
@@ -57,11 +58,12 @@ def flush_denormals(enabled: bool) -> Iterator[None]:
         torch.set_flush_denormal(before)
 
 
-def validate(cfg: DictConfig) -> None:
+def validate(cfg: Mapping[str, Any] | DictConfig) -> None:
     """One ValueError naming the first bad training key (run keys, then env/state/predict/algo)."""
-    validate_config(cfg, TRAIN_KEYS)
-    if cfg.batch_size > cfg.buffer_size:
-        raise ValueError(f"batch_size={cfg.batch_size}: larger than buffer_size={cfg.buffer_size}")
+    c = plain_config(cfg)
+    validate_config(c, TRAIN_KEYS)
+    if c["batch_size"] > c["buffer_size"]:
+        raise ValueError(f"batch_size={c['batch_size']}: larger than buffer_size={c['buffer_size']}")
 
 
 def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:

@@ -1,13 +1,14 @@
 # @package _global_
 # Figures 11/12: python -m uav_torchrl.experiments.fig11_12_training [profile=full] [sweep_dir=PATH]
 defaults:
+  - /fig11_12_training_schema
   - /env: default
   - /run_folder
+  - /state: null         # (these three: composed by preset=paper, used by the experiment's trainings)
+  - /predict: null
+  - /algo: null
+  - /preset: null        # preset=paper: the paper's set-up
   - _self_
-profile: quick
-sweep_dir: null         # a `train --multirun` sweep folder to aggregate instead of training here (a path or a list of paths)
-algos: [kbddpg, ddpg, ddpgfd, kan_ddpg]
-smooth: 5               # moving-average window (episodes) of the plotted curves
 profiles:
   quick:
     seeds: [0, 1]

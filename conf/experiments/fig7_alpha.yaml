@@ -1,13 +1,14 @@
 # @package _global_
 # Figure 7: python -m uav_torchrl.experiments.fig7_alpha [profile=full] [sweep_dir=PATH]
 defaults:
+  - /fig7_alpha_schema
   - /env: default
   - /run_folder
+  - /state: null         # (these three: composed by preset=paper, used by the experiment's trainings)
+  - /predict: null
+  - /algo: null
+  - /preset: null        # preset=paper: the paper's set-up
   - _self_
-profile: quick
-sweep_dir: null         # a `train --multirun env.alpha=... seed=...` sweep folder instead of training here (a path or a list of paths)
-algo: kbddpg            # the RL policy trained per alpha
-suite_seed: 3000
 profiles:
   quick:
     alphas: [0.005, 0.015, 0.03]

@@ -1,11 +1,14 @@
 # @package _global_
 # Figures 8 and 10: python -m uav_torchrl.experiments.fig8_10_search [profile=full] [checkpoint=PATH]
 defaults:
+  - /fig8_10_search_schema
   - /env: default
   - /run_folder
+  - /state: null         # (these three: composed by preset=paper, used by the experiment's trainings)
+  - /predict: null
+  - /algo: null
+  - /preset: null        # preset=paper: the paper's set-up
   - _self_
-profile: quick
-checkpoint: null        # a training checkpoint.pt of the agent to test; null = train one with the profile's train block
 profiles:
   quick:
     speeds: [0.5, 0.75]
@@ -15,8 +18,6 @@ profiles:
     speeds: [0.0, 0.25, 0.5, 0.75, 1.0, 1.5]
     episodes: 200
     train: {episodes: 30}
-curve_speeds: [0.5, 0.75]  # Fig 10 panels
-suite_seed: 2000
 hydra:
   job:
     name: fig8_10_search

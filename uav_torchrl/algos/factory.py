@@ -18,7 +18,7 @@ from torchrl.envs import TransformedEnv
 from torchrl.envs.transforms import Compose, Transform
 from torchrl.modules import MLP, AdditiveGaussianModule, ValueOperator
 
-from uav_torchrl.config import CRITIC_ACTIVATION_NAMES, GATE_NAMES, KAN_IMPLS
+from uav_torchrl.config import CRITIC_ACTIVATION_NAMES, GATE_NAMES, KAN_IMPLS, algo_config
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
 from uav_torchrl.models import LeanKAN, build_prior_kan
 from uav_torchrl.transforms import PolicyObservation, feature_names_for, make_state_transforms
@@ -166,8 +166,10 @@ class _TanhScale(nn.Module):
 
 
 def make_actor(algo: Mapping[str, Any], env: TransformedEnv) -> TensorDictModule:
-    """Actor network reading ``policy_observation`` and writing ``action``."""
+    """Actor network reading ``policy_observation`` and writing ``action`` (``algo`` keys left out: the schema's
+    defaults, :mod:`uav_torchrl.config`)."""
     name = check_algo(str(algo["name"]))
+    algo = algo_config(algo)
     spec = env.action_spec
     low, high = spec.space.low[0], spec.space.high[0]
     n_obs = env.observation_spec[OBS].shape[-1]
@@ -227,6 +229,7 @@ def _flat(transform: Transform) -> Iterator[Transform]:
 
 def make_critic(algo: Mapping[str, Any], env: TransformedEnv) -> ValueOperator:
     """Q(s, a): an MLP with 512 hidden units (Sec 4.1) on the state and the action."""
+    algo = algo_config(algo)
     n_in = env.observation_spec[OBS].shape[-1] + env.action_spec.shape[-1]
     cells = [int(c) for c in algo["critic_cells"]]
     act = str(algo["critic_activation"])

@@ -14,7 +14,7 @@ from torch import nn
 from torchrl.modules import ValueOperator
 from torchrl.objectives import DDPGLoss, SoftUpdate
 
-from uav_torchrl.config import LOSSES
+from uav_torchrl.config import LOSSES, algo_config
 
 
 def make_loss(
@@ -114,15 +114,17 @@ def capture_actions(actor: TensorDictModule) -> Iterator[list[torch.Tensor]]:
 
 
 def make_algo_loss(actor: TensorDictModule, critic: ValueOperator, algo: Mapping[str, Any]):
-    """:func:`make_loss` with the ``algo.*`` keys (gamma, tau, loss, policy_noise, noise_clip)."""
+    """:func:`make_loss` with the ``algo.*`` keys (gamma, tau, loss, policy_noise, noise_clip; keys left out: the
+    schema's defaults)."""
+    algo = algo_config(algo)
     return make_loss(
         actor,
         critic,
         float(algo["gamma"]),
         float(algo["tau"]),
-        str(algo.get("loss", "ddpg")),
-        float(algo.get("policy_noise", 0.2)),
-        float(algo.get("noise_clip", 0.5)),
+        str(algo["loss"]),
+        float(algo["policy_noise"]),
+        float(algo["noise_clip"]),
     )
 
 

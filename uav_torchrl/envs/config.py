@@ -1,9 +1,8 @@
-"""Environment configuration: one dataclass whose fields are the keys of ``conf/env/paper.yaml``.
+"""Environment configuration: one dataclass, the schema of the ``env`` config group (``env=paper`` is it as is).
 
-Defaults are Table 1 of Feng et al. (2025) where the paper gives a value; the rest are our documented
-choices (see the comments in ``conf/env/paper.yaml``, which a test keeps identical to these defaults). The
-Hydra default environment, ``conf/env/default.yaml``, is that with the keys beyond the paper that the study kept
-(its comments mark them).
+Defaults are Table 1 of Feng et al. (2025) where the paper gives a value; the rest are our documented choices.
+The Hydra default environment, ``conf/env/default.yaml``, sets over it the keys beyond the paper that the study
+(docs/study.md) kept. :meth:`EnvConfig.validate` is every key's range check.
 """
 
 from __future__ import annotations

@@ -15,41 +15,51 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from uav_torchrl.files import atomic_write, pyplot, save_figure, write_json  # noqa: F401 (the experiments use them)
 from uav_torchrl.schema import check_run_keys, plain_config, validate_groups
-from uav_torchrl.validation import (
-    boolean,
-    choice,
-    int_list,
-    integer,
-    number,
-    number_list,
-    path_or_null,
-    text,
-)
 
 CONF = Path(__file__).resolve().parent.parent.parent / "conf"
 SUMMARY = "summary.json"
 
 
-def profile(cfg: DictConfig) -> DictConfig:
+def profile(cfg: Mapping[str, Any] | DictConfig) -> Any:
     """The selected ``profiles[profile]`` block; one ValueError naming ``profile`` if it is unknown."""
-    if cfg.profile not in cfg.profiles:
-        raise ValueError(f"profile={cfg.profile!r}: expected one of {list(cfg.profiles)}")
-    return cfg.profiles[cfg.profile]
+    if cfg["profile"] not in cfg["profiles"]:
+        raise ValueError(f"profile={cfg['profile']!r}: expected one of {list(cfg['profiles'])}")
+    return cfg["profiles"][cfg["profile"]]
 
 
 def group_config(group: str, name: str) -> DictConfig:
-    """``conf/<group>/<name>.yaml``: every group option is one flat file holding all its keys."""
-    return OmegaConf.load(CONF / group / f"{name}.yaml")
+    """``conf/<group>/<name>.yaml`` over the schema it starts from (:data:`uav_torchrl.config.GROUP_SCHEMAS`): the
+    group option as Hydra composes it, every key present."""
+    from uav_torchrl.config import GROUP_SCHEMAS
+
+    own = OmegaConf.load(CONF / group / f"{name}.yaml")
+    schema = GROUP_SCHEMAS[(group, str(own.defaults[0]))]
+    return OmegaConf.merge(OmegaConf.structured(schema), {k: v for k, v in own.items() if k != "defaults"})
 
 
-def train_config(algo: str, env: Mapping[str, Any] | DictConfig, **overrides: Any) -> DictConfig:
+def preset_groups(cfg: Mapping[str, Any] | DictConfig) -> dict[str, Any]:
+    """The state, predict and algo groups an experiment composed (``preset=paper``), for its trainings; {} if none."""
+    return {g: cfg[g] for g in ("state", "predict", "algo") if g in cfg and cfg[g] is not None}
+
+
+def train_config(
+    algo: str, env: Mapping[str, Any] | DictConfig, groups: Mapping[str, Any] | None = None, **overrides: Any
+) -> DictConfig:
     """The training config ``python -m uav_torchrl.train algo=<algo>`` composes (conf/train.yaml and its
-    default groups), with ``env`` replaced and dotted ``overrides`` applied (for in-process training)."""
+    default groups), with ``env`` replaced, the state and predict ``groups`` (and the algo group where it is this
+    algorithm's) in place of the defaults, and dotted ``overrides`` applied (for in-process training)."""
     from uav_torchrl.algos import check_algo
 
     check_algo(algo)
     cfg = compose_config("train", [f"algo={algo}"])
-    cfg.env = OmegaConf.create(OmegaConf.to_container(env, resolve=True) if isinstance(env, DictConfig) else env)
+
+    def plain(node: Any) -> DictConfig:
+        return OmegaConf.create(OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node)
+
+    cfg.env = plain(env)
+    for group, node in (groups or {}).items():
+        if group != "algo" or node["name"] == algo:
+            cfg[group] = plain(node)
     for key, val in overrides.items():
         OmegaConf.update(cfg, key, val)
     return cfg
@@ -72,12 +82,15 @@ def compose_config(config_name: str, overrides: list[str]) -> DictConfig:
     return cfg
 
 
-def train_agent(out: Path, algo: str, env: Mapping[str, Any] | DictConfig, **overrides: Any) -> Path:
-    """Train in-process into ``out`` (no progress bar, csv log only); returns its ``checkpoint.pt``."""
+def train_agent(
+    out: Path, algo: str, env: Mapping[str, Any] | DictConfig, groups: Mapping[str, Any] | None = None, **overrides: Any
+) -> Path:
+    """Train in-process into ``out`` (no progress bar, csv log only; ``groups``: :func:`train_config`); returns its
+    ``checkpoint.pt``."""
     from uav_torchrl.train import train
 
     overrides = {"progress": False, "logger": "none", "eval_every": 0, **overrides}
-    train(train_config(algo, env, **overrides), out)
+    train(train_config(algo, env, groups, **overrides), out)
     return out / "checkpoint.pt"
 
 
@@ -115,7 +128,7 @@ def write_summary(
 def agent_checkpoint(cfg: DictConfig, out: Path) -> str:
     """``checkpoint`` if given (a training checkpoint.pt), else a KbDDPG agent trained in-process with the
     profile's ``train`` block (episodes + dotted overrides) into ``out/agent``; its path either way."""
-    if cfg.get("checkpoint"):
+    if cfg.checkpoint:
         from uav_torchrl.algos import load_checkpoint
 
         load_checkpoint(cfg.checkpoint, None, key="checkpoint")  # a bad file fails before any work
@@ -124,65 +137,21 @@ def agent_checkpoint(cfg: DictConfig, out: Path) -> str:
     if block is None:
         raise ValueError(f"checkpoint=None: profile {cfg.profile!r} has no train block; pass checkpoint=PATH")
     overrides = {"episodes": int(block.episodes), **OmegaConf.to_container(block.get("overrides", {}), resolve=True)}
-    return str(train_agent(out / "agent", str(block.get("algo", "kbddpg")), cfg.env, **overrides))
+    return str(train_agent(out / "agent", str(block.get("algo", "kbddpg")), cfg.env, preset_groups(cfg), **overrides))
 
 
-def _sweep_dir(key: str, value: Any) -> None:
-    ok = (
-        value is None
-        or (isinstance(value, str) and value)
-        or (isinstance(value, list | tuple) and value and all(isinstance(v, str) and v for v in value))
-    )
-    if not ok:
-        raise ValueError(f"{key}={value!r}: must be a folder, a list of folders or null")
+def _experiment_keys() -> dict[str, Any]:
+    from uav_torchrl.config import run_keys
+    from uav_torchrl.experiment_config import EXPERIMENT_SCHEMAS
+
+    keys: dict[str, Any] = {}
+    for schema in EXPERIMENT_SCHEMAS.values():
+        keys.update(run_keys(schema))
+    return keys
 
 
-#: the run keys of conf/experiments/*.yaml (profiles are checked by :func:`profile`) and their checks
-EXPERIMENT_KEYS = {
-    "checkpoint": path_or_null,
-    "episodes": integer(1),
-    "seed": integer(0),
-    "suite_seed": integer(0),
-    "k_p": number(0),
-    "sweep_dir": _sweep_dir,
-    "algos": lambda key, v: check_algo_list(key, v),
-    "algo": lambda key, v: check_algo_list(key, [v]),
-    "smooth": integer(1),
-    "obstacles": int_list(0),
-    "sizes": int_list(1),
-    "size_steps": int_list(1),
-    "fig13_steps": integer(1),
-    "curve_speeds": number_list(0),
-    "prefer": lambda key, v: text_list(key, v),
-    "root": text,
-    "out": text,
-    "strict": boolean,
-    "grad_pairs": integer(0),
-    "grad_step": integer(0),
-    "grad_deltas": number_list(1e-3),
-    "grad_repeats": integer(1),
-    "grad_delta": number(1e-3),
-    "actor": choice("start", "trained"),
-    "sigma": number(0),
-    "gamma": lambda key, v: None if v is None else number(0.0, 1.0)(key, v),
-    "worlds": integer(1),
-    "updates": integer(1),
-    "batch_size": integer(1),
-    "lr": number(0.0, lo_open=True),
-    "tau": number(0.0, 1.0, lo_open=True),
-}
-
-
-def check_algo_list(key: str, value: Any) -> None:
-    from uav_torchrl.algos import ALGOS
-
-    if not isinstance(value, list | tuple) or not value or any(v not in ALGOS for v in value):
-        raise ValueError(f"{key}={value!r}: expected algorithms among {list(ALGOS)}")
-
-
-def text_list(key: str, value: Any) -> None:
-    if not isinstance(value, list | tuple) or not value or not all(isinstance(v, str) and v for v in value):
-        raise ValueError(f"{key}={value!r}: must be a non-empty list of names")
+#: the run keys of every experiment (uav_torchrl.experiment_config) and their checks
+EXPERIMENT_KEYS = _experiment_keys()
 
 
 def validate_experiment(cfg: Mapping[str, Any] | DictConfig) -> None:

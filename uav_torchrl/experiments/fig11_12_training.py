@@ -20,6 +20,7 @@ from omegaconf import DictConfig, OmegaConf
 from uav_torchrl.algos import ALGOS
 from uav_torchrl.experiments.common import (
     experiment_main,
+    preset_groups,
     profile,
     pyplot,
     save_figure,
@@ -77,7 +78,8 @@ def collect_runs(cfg: DictConfig, out: Path) -> dict[str, dict[int, dict[str, to
     for algo in cfg.algos:
         for seed in prof.seeds:
             d = out / "runs" / f"{algo}_seed{seed}"
-            train_agent(d, str(algo), cfg.env, episodes=int(prof.episodes), seed=int(seed), **overrides)
+            groups = preset_groups(cfg)
+            train_agent(d, str(algo), cfg.env, groups, episodes=int(prof.episodes), seed=int(seed), **overrides)
             runs.setdefault(str(algo), {})[int(seed)] = read_run(d)[2]
     return runs
 

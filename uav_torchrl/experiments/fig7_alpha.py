@@ -23,6 +23,7 @@ from uav_torchrl.envs import EnvConfig
 from uav_torchrl.evaluate import evaluate_policy
 from uav_torchrl.experiments.common import (
     experiment_main,
+    preset_groups,
     profile,
     pyplot,
     save_figure,
@@ -63,7 +64,7 @@ def checkpoints(cfg: DictConfig, out: Path) -> list[tuple[float, int, str]]:
             for run in runs:
                 ckpt = run / "checkpoint.pt" if (run / "checkpoint.pt").exists() else run / "policy.pt"
                 state = load_checkpoint(ckpt, None, key="sweep_dir")
-                if state["algo"] != str(cfg.algo):
+                if state["algo"] != str(cfg.policy):
                     continue
                 seed = int(OmegaConf.load(ckpt.parent / "resolved_config.yaml").seed)
                 if seed not in seeds:
@@ -71,14 +72,14 @@ def checkpoints(cfg: DictConfig, out: Path) -> list[tuple[float, int, str]]:
                 alpha = float(state["config"]["env"]["alpha"])
                 if (alpha, seed) in where:
                     raise ValueError(
-                        f"sweep_dir: {where[alpha, seed]} and {run} are both {cfg.algo} alpha {alpha:g} seed {seed}; "
+                        f"sweep_dir: {where[alpha, seed]} and {run} are both {cfg.policy} alpha {alpha:g} seed {seed}; "
                         "pass folders holding one run per (alpha, seed)"
                     )
                 where[alpha, seed] = run
                 found.append((alpha, seed, str(ckpt)))
         if not found:
             raise ValueError(
-                f"sweep_dir={cfg.sweep_dir!r}: no checkpoint.pt or policy.pt of algo={cfg.algo!r} with a seed in "
+                f"sweep_dir={cfg.sweep_dir!r}: no checkpoint.pt or policy.pt of policy={cfg.policy!r} with a seed in "
                 f"profile {cfg.profile!r}'s seeds {sorted(seeds)} found"
             )
         return found
@@ -88,7 +89,9 @@ def checkpoints(cfg: DictConfig, out: Path) -> list[tuple[float, int, str]]:
         for seed in prof.seeds:
             env = {**OmegaConf.to_container(cfg.env, resolve=True), "alpha": float(alpha)}
             d = out / "runs" / f"alpha{alpha:g}_seed{seed}"
-            ckpt = train_agent(d, str(cfg.algo), env, episodes=int(prof.train_episodes), seed=int(seed), **overrides)
+            groups = preset_groups(cfg)
+            episodes = int(prof.train_episodes)
+            ckpt = train_agent(d, str(cfg.policy), env, groups, episodes=episodes, seed=int(seed), **overrides)
             found.append((float(alpha), int(seed), str(ckpt)))
     return found
 

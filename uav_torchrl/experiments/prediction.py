@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +24,7 @@ from torchrl.envs import TransformedEnv
 
 from uav_torchrl.baselines import PriorPolicy
 from uav_torchrl.envs import EnvConfig, UAVSearchTrackEnv
-from uav_torchrl.experiments.common import write_summary
+from uav_torchrl.experiments.common import profile, write_summary
 from uav_torchrl.files import atomic_write, pyplot, save_figure, write_json
 from uav_torchrl.predict import AccelerationDataset, GPAccelerationPredictor
 from uav_torchrl.predict.factory import make_fill, make_predictor, predict_config
@@ -272,11 +273,10 @@ PREDICTION_KEYS = {
 }
 
 
-def validate(cfg: DictConfig) -> None:
+def validate(cfg: Mapping[str, Any] | DictConfig) -> None:
     """One ValueError naming the first bad key (run keys, profile, env and predict groups)."""
     validate_config(cfg, PREDICTION_KEYS, also=("profile", "profiles"))
-    if cfg.profile not in cfg.profiles:
-        raise ValueError(f"profile={cfg.profile!r}: expected one of {list(cfg.profiles)}")
+    profile(cfg)
 
 
 @hydra.main(version_base=None, config_path=CONF_DIR, config_name="prediction")
