@@ -54,7 +54,7 @@ def test_gated_actor_survives_its_checkpoint_and_explains_with_its_gate(tmp_path
         "algo.actor_delay_frames=0",
         "batch_size=16",
     ]
-    train += ["env=paper", "predict=paper", "state=paper", "state.search_flag=true"]  # a 31-column state, `searching` last
+    train += ["env=paper", "predict=paper", "state=paper", "state.search_flag=true"]  # 31 columns, `searching` last
     short = ["episodes=1", "env.max_steps=40", "warmup_frames=16", "final_eval_episodes=0", "eval_every=0"]
     assert run_module("uav_torchrl.train", *train, *short, cwd=tmp_path / "run").returncode == 0
     ckpt = str(tmp_path / "run" / "checkpoint.pt")

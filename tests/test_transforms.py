@@ -145,5 +145,3 @@ def test_state_groups_are_the_schema_and_its_two_keys():
     paper = dataclasses.asdict(StateConfig())
     assert OmegaConf.to_container(group_config("state", "paper")) == paper
     assert OmegaConf.to_container(group_config("state", "default")) == {**paper, "frame": "body", "search_flag": True}
-
-

@@ -200,9 +200,7 @@ def finish(run: Run) -> None:
     plot_training(run.rows, out / "training.png", str(run.algo.name))
     if int(cfg.final_eval_episodes):  # the same (final) GP predictor behind both: only the actor differs
         gp = run.fill.predictor.state_dict() if run.fill is not None else None
-        agents = [
-            TrainedAgent(a, run.config["state"], run.config["predict"], gp) for a in (run.start_actor, run.actor)
-        ]
+        agents = [TrainedAgent(a, run.config["state"], run.config["predict"], gp) for a in (run.start_actor, run.actor)]
         result = compare_to_start(*agents, run.env_config, int(cfg.final_eval_episodes), int(cfg.eval_suite_seed))
         write_json(out / "before_after.json", result)
 
