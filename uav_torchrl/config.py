@@ -151,12 +151,38 @@ class DDPGfDConfig(MlpAlgoConfig):
     bc_weight: float = _c(1.0, number(0))  # weight of the behaviour-cloning loss ||pi(s) - a_demo||^2
 
 
+@dataclass
+class PPOConfig:
+    """``algo.*`` of PPO (beyond the paper): TorchRL's ``ClipPPOLoss`` and ``GAE`` over many worlds at once."""
+
+    name: str = "ppo"
+    actor: str = _c("mlp", choice("mlp", "kan_prior"))  # mlp: a tanh MLP mean | kan_prior: KbDDPG's KAN as the mean
+    prior: str = _c("phi_g - 10*phi_o", text)  # kan_prior: the prior compiled in (Sec 4.1, k_p = 10)
+    extra_nodes: int = _c(2, integer(0))  # kan_prior: KAN nodes added after embedding the prior
+    seed: int = _c(0, integer(0))  # network initialisation seed (the YAML file gives the run seed)
+    actor_cells: list[int] = _c(None, cells, factory=lambda: [128, 128])  # mlp: hidden widths
+    critic_cells: list[int] = _c(None, cells, factory=lambda: [128, 128])  # V(s): hidden widths
+    init_std: float = _c(0.5, number(0, lo_open=True))  # the Gaussian's starting std (rad per unit time)
+    lr: float = _c(3.0e-4, number(0, 1, lo_open=True))  # Adam, actor and critic
+    gamma: float = _c(0.99, number(0, 1, lo_open=True))
+    gae_lambda: float = _c(0.95, number(0, 1))
+    clip_epsilon: float = _c(0.2, number(0, 1, lo_open=True))
+    entropy_coeff: float = _c(0.0, number(0))
+    critic_coeff: float = _c(0.5, number(0, lo_open=True))
+    max_grad_norm: float = _c(0.5, number(0, lo_open=True))
+    rollout_steps: int = _c(32, integer(1))  # steps per world per collection: frames per batch = num_envs x this
+    epochs: int = _c(4, integer(1))  # passes over each batch
+    minibatch_size: int = _c(2048, integer(1))
+    reward_scale: float = _c(0.01, number(0, lo_open=True))  # rewards the critic learns from are x this
+
+
 #: the algo schema of each algorithm (``algo.name``)
-ALGO_SCHEMAS: dict[str, type[AlgoConfig]] = {
+ALGO_SCHEMAS: dict[str, type] = {
     "ddpg": MlpAlgoConfig,
     "ddpgfd": DDPGfDConfig,
     "kan_ddpg": KanAlgoConfig,
     "kbddpg": KanAlgoConfig,
+    "ppo": PPOConfig,
 }
 
 
@@ -272,6 +298,7 @@ GROUP_SCHEMAS: dict[tuple[str, str], type] = {
     ("algo", "schema_kan"): KanAlgoConfig,
     ("algo", "schema_mlp"): MlpAlgoConfig,
     ("algo", "schema_ddpgfd"): DDPGfDConfig,
+    ("algo", "schema_ppo"): PPOConfig,
 }
 
 
@@ -325,7 +352,7 @@ def algo_config(algo: Mapping[str, Any]) -> dict[str, Any]:
     return check_section(algo_schema(algo), algo, "algo.")
 
 
-def algo_schema(algo: Mapping[str, Any]) -> type[AlgoConfig]:
+def algo_schema(algo: Mapping[str, Any]) -> type:
     """The schema of ``algo`` by its ``name``; one ValueError for an unknown algorithm."""
     name = algo.get("name")
     if name not in ALGO_SCHEMAS:

@@ -224,9 +224,9 @@ def start_agent_from_checkpoint(
             if trained.algo is not None
             else load_checkpoint(path, None, key="checkpoint")["config"]["algo"]
         )
-    if algo.get("name") != "kbddpg":
+    if algo["name"] != "kbddpg":
         raise ValueError(
-            f"compare_start=true: needs a kbddpg checkpoint (its start is the prior), got {algo.get('name')!r}"
+            f"compare_start=true: needs a kbddpg checkpoint (its start is the prior), got {algo['name']!r}"
         )
     shell = make_env(trained.env_config(env_config), trained.state_config, num_envs=1, seed=0)
     return dataclasses.replace(trained, actor=make_actor(algo, shell))

@@ -142,7 +142,7 @@ def correction_reference(
     term included), else the paper's prior clip(phi_g - 10 phi_o)."""
     from uav_torchrl.evaluate import start_agent_from_checkpoint
 
-    if agent.algo is not None and agent.algo.get("name") == "kbddpg":
+    if agent.algo is not None and agent.algo["name"] == "kbddpg":
         start = start_agent_from_checkpoint(checkpoint, env_config, agent).actor.module
         return start, f"the actor's start, clip({agent.algo['prior']})"
     return paper_prior_reference(names, float(env_config.omega_max)), "the paper's prior, clip(phi_g - 10*phi_o)"

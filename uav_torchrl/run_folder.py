@@ -73,7 +73,8 @@ class RunFolderGuard(Callback):
         except ValueError as err:
             refuse(str(err))
         folder = Path(str(config.hydra.run.dir))
-        check_folder(folder, "hydra.run.dir", bool(config.overwrite), config.get("resume"), "resume" in config)
+        resume = config["resume"] if "resume" in config else None  # (a training only)
+        check_folder(folder, "hydra.run.dir", bool(config.overwrite), resume, "resume" in config)
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         check_folder(Path(str(config.hydra.sweep.dir)), "hydra.sweep.dir", bool(config.overwrite))

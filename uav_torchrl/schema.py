@@ -56,7 +56,7 @@ def validate_groups(cfg: Mapping[str, Any] | DictConfig) -> EnvConfig | None:
     if plain.get("predict") is not None:  # builds (does not fit) the predictor and its fill
         p = check_section(PredictConfig, plain["predict"], "predict.")
         make_fill(make_predictor(p), AccelerationDataset(p["w"], p["m"], p["max_episodes"]), p)
-    if isinstance(plain.get("algo"), Mapping):  # (fig7_alpha's `algo` is a run key: a name)
+    if plain.get("algo") is not None:
         check_section(algo_schema(plain["algo"]), plain["algo"], "algo.")
     return env
 

@@ -75,6 +75,10 @@ def train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
 
 def _train(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     validate(cfg)
+    if cfg.algo.name == "ppo":  # on-policy over many worlds: its own loop (uav_torchrl.training.ppo)
+        from uav_torchrl.training.ppo import train_ppo
+
+        return train_ppo(cfg, out)
     run = build_run(cfg, out)
     state = restore(run, str(cfg.resume)) if cfg.resume else None
     anchored = float(cfg.algo.prior_weight) > 0
@@ -128,10 +132,17 @@ def main(cfg: DictConfig) -> float | None:
     for k in ("reward", "collision", "tracking_steps"):
         print(f"  {k:15s} first {mean(first, k):9.2f}   last {mean(last, k):9.2f}")
     timing = json.loads((out / "timing.json").read_text())
-    print(
-        f"  wall {timing['wall_s']:.0f} s; env + transforms + GP {100 * timing['env_share_of_training']:.1f}% of the"
-        f" training time (updates {timing['update_s']:.0f} s, evaluation {timing['eval_s']:.0f} s)"
-    )
+    if "env_share_of_training" in timing:
+        print(
+            f"  wall {timing['wall_s']:.0f} s; env + transforms + GP {100 * timing['env_share_of_training']:.1f}% of"
+            f" the training time (updates {timing['update_s']:.0f} s, evaluation {timing['eval_s']:.0f} s)"
+        )
+    else:  # PPO: collection and updates apart
+        print(
+            f"  wall {timing['wall_s']:.0f} s, {timing['frames']} frames: collection"
+            f" {timing['collect_frames_per_s']:.0f} frames/s, updates {timing['update_frames_per_s']:.0f} frames/s"
+            f" (evaluation {timing['eval_s']:.0f} s)"
+        )
     ba, objective = out / "before_after.json", None
     if int(cfg.final_eval_episodes):  # (a file left by an earlier run in this folder is not this run's)
         result = json.loads(ba.read_text())
@@ -146,7 +157,8 @@ def main(cfg: DictConfig) -> float | None:
         print(f"  {result['verdict']['text']}")
         print("  (training-episode columns above are single noisy worlds; the suite numbers are the measure)")
         objective = float(result["tracking_steps"]["trained"]["mean"])
-    written = ["episodes.csv", "eval.csv", "timing.json", "checkpoint.pt", "actor.pt", "critic.pt", "training.png"]
+    nets = ["actor.pt", "critic.pt"] if cfg.algo.name != "ppo" else []  # (a PPO run's agent: its checkpoint.pt)
+    written = ["episodes.csv", "eval.csv", "timing.json", "checkpoint.pt", *nets, "training.png"]
     print(f"wrote {out}/" + ", ".join(written + (["before_after.json"] if objective is not None else [])))
     return objective
 

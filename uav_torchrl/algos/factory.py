@@ -25,7 +25,7 @@ from uav_torchrl.transforms import PolicyObservation, feature_names_for, make_st
 
 from .losses import LOSSES, capture_actions, critic_params, loss_parts, make_algo_loss, make_loss, sync_critic  # noqa: F401
 
-ALGOS = ("ddpg", "kan_ddpg", "kbddpg", "ddpgfd")
+ALGOS = ("ddpg", "kan_ddpg", "kbddpg", "ddpgfd", "ppo")
 OBS = "policy_observation"
 #: hidden activation of the critic (algo.critic_activation); tanh is torchrl MLP's default, which the
 #: paper-literal set-up has always used; leaky_relu (slope 0.01 below 0) keeps a gradient in units a ReLU loses
@@ -170,6 +170,10 @@ def make_actor(algo: Mapping[str, Any], env: TransformedEnv) -> TensorDictModule
     defaults, :mod:`uav_torchrl.config`)."""
     name = check_algo(str(algo["name"]))
     algo = algo_config(algo)
+    if name == "ppo":  # the Gaussian policy flown at its mean (uav_torchrl.algos.ppo)
+        from uav_torchrl.algos.ppo import deterministic_actor, make_ppo_policy
+
+        return deterministic_actor(make_ppo_policy(algo, env))
     spec = env.action_spec
     low, high = spec.space.low[0], spec.space.high[0]
     n_obs = env.observation_spec[OBS].shape[-1]

@@ -8,6 +8,7 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+import torch
 
 from .fov import COVERED as _COVERED
 from .fov import OBSTACLE as _OBSTACLE
@@ -21,6 +22,17 @@ class WorldInspection:
     #: ``_last`` and the generators they are everything a stepped env holds beyond its construction
     _WORLD_TENSORS = ("_cells", "_occlusion", "_explorable", "_covered_count", "_uav_track", "_target_track")
     _DENSITY_TENSORS = ("q", "scale", "s1", "s2")
+
+    def stagger(self, generator: torch.Generator) -> torch.Tensor:
+        """Move each world's episode clock forward by a random step in [0, max_steps), so the worlds' episodes end
+        at different steps and a batch of a few steps per world holds every phase of an episode (on-policy
+        training over many worlds); returns the offsets. The shortened first episodes are the caller's to skip."""
+        n, steps = self.num_envs, self.config.max_steps
+        offsets = torch.randint(0, steps, (n,), generator=generator).to(self.device)
+        st = dict(self._state)
+        st["step"] = st["step"] + offsets
+        self._state = st
+        return offsets
 
     def world_state(self) -> dict[str, Any]:
         """Every world as it stands mid-episode, and the generators' states (training checkpoints): after

@@ -34,7 +34,9 @@ def group_config(group: str, name: str) -> DictConfig:
 
     own = OmegaConf.load(CONF / group / f"{name}.yaml")
     schema = GROUP_SCHEMAS[(group, str(own.defaults[0]))]
-    return OmegaConf.merge(OmegaConf.structured(schema), {k: v for k, v in own.items() if k != "defaults"})
+    values = OmegaConf.to_container(own, resolve=False)  # (an interpolation such as `${seed}` is the run's)
+    values.pop("defaults")
+    return OmegaConf.merge(OmegaConf.structured(schema), values)
 
 
 def preset_groups(cfg: Mapping[str, Any] | DictConfig) -> dict[str, Any]:
@@ -182,7 +184,7 @@ def experiment_main(config_name: str, run: Any) -> Any:
 
 def sweep_dirs(cfg: Mapping[str, Any] | DictConfig) -> list[Path]:
     """``sweep_dir`` as a list of folders (one path or a list of them, e.g. two seed sweeps)."""
-    value = cfg.get("sweep_dir")
+    value = cfg.get("sweep_dir")  # (a summary of an experiment without one: none)
     if not value:
         return []
     if isinstance(value, str):

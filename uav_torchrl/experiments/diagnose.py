@@ -54,7 +54,7 @@ def diagnose(
         raise ValueError(f"checkpoint={checkpoint!r}: the critic does not fit this env ({err})") from err
     sync_critic(loss, critic)
     agent.actor = actor  # the same weights, now beside the critic they were trained with
-    windows = int((cfg["state"] or {}).get("num_windows", 12))
+    windows = int(cfg["state"]["num_windows"])
     held_out = held_out_diagnostics(
         actor,
         critic,
@@ -65,12 +65,10 @@ def diagnose(
         float(cfg["algo"]["gamma"]),
         k_p,
         windows,
-        float(cfg["algo"].get("reward_scale", 1.0)),
-        start=make_actor(cfg["algo"], shell)
-        if cfg["algo"].get("name") == "kbddpg"
-        else None,  # a fresh actor: the prior
+        float(cfg["algo"]["reward_scale"]),
+        start=make_actor(cfg["algo"], shell) if cfg["algo"]["name"] == "kbddpg" else None,  # a fresh actor: the prior
     )
-    scale = float(cfg["algo"].get("reward_scale", 1.0))
+    scale = float(cfg["algo"]["reward_scale"])
     gradient = {
         f"delta={d:g}": action_gradient_check(
             critic,

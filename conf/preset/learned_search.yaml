@@ -1,0 +1,15 @@
+# @package _global_
+# A search learned from the paper's reward (beyond the paper): PPO over 256 worlds at once, the paper's reward with
+# the default's density patch, safety filter and GP hand-overs (conf/env/learned_search.yaml), no compiled sweep:
+#   python -m uav_torchrl.train preset=learned_search
+defaults:
+  - override /env: learned_search
+  - override /state: default
+  - override /predict: default
+  - override /algo: ppo
+num_envs: 256
+episodes: 20480           # 80 episodes per world: 10.2 M frames
+eval_every: 2560          # every 10 episodes per world: the fixed suite (eval.csv)
+eval_episodes: 32
+checkpoint_every: 2560
+final_eval_episodes: 100

@@ -1,0 +1,207 @@
+"""PPO over many worlds at once (``algo=ppo``; beyond the paper): TorchRL's ``Collector``, ``GAE`` and
+``ClipPPOLoss``, a replay buffer as the minibatch sampler, as TorchRL's ``sota-implementations/ppo`` does.
+
+One loop: collect ``num_envs x algo.rollout_steps`` frames with the stochastic policy, compute advantages, take
+``algo.epochs`` passes of minibatch updates, log one row per finished episode, evaluate on the fixed suite every
+``eval_every`` episodes and write a checkpoint (the agent, for evaluate/explain; a PPO run does not resume) every
+``checkpoint_every``. The worlds' episode clocks start staggered, so every batch holds every phase of an episode;
+the first, shortened episode of each world is not logged.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import math
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import torch
+from omegaconf import DictConfig, OmegaConf
+from tensordict import TensorDictBase
+from torchrl.collectors import Collector
+from torchrl.data import LazyTensorStorage, SamplerWithoutReplacement, TensorDictReplayBuffer
+from torchrl.objectives import ClipPPOLoss
+from torchrl.objectives.value import GAE
+from tqdm import tqdm
+
+from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT, TrainedAgent, save_checkpoint
+from uav_torchrl.algos.factory import make_env
+from uav_torchrl.algos.ppo import OBS, deterministic_actor, make_ppo_policy, make_value, stochastic_actor
+from uav_torchrl.envs import EnvConfig
+from uav_torchrl.evaluate import compare_to_start, evaluate_policy
+from uav_torchrl.files import write_json
+from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor, predict_config
+from uav_torchrl.training.logs import EVAL_FIELDS, plot_training
+from uav_torchrl.validation import resolve_device
+
+#: one row of episodes.csv per finished episode
+PPO_LOG_FIELDS = ("episode", "frames", "reward", "collision", "tracking_steps", "coverage", "length", "loss_objective",
+                  "loss_critic", "entropy", "std", "frames_per_s")  # fmt: skip
+#: what a batch keeps for the loss (the env's other keys, the 100-point history among them, are dropped)
+KEEP = (OBS, "action", "action_log_prob", ("next", OBS), ("next", "reward"), ("next", "done"), ("next", "terminated"),
+        ("next", "target_visible"), ("next", "coverage"))  # fmt: skip
+
+
+def train_ppo(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
+    """Train PPO as configured; returns the per-episode rows (``episodes`` of them)."""
+    if cfg.resume:
+        raise ValueError(f"resume={cfg.resume!r}: a PPO run does not resume (algo.name=ppo); start a new run")
+    algo, n = cfg.algo, int(cfg.num_envs)
+    torch.manual_seed(int(cfg.seed))
+    env_config = EnvConfig.from_any(cfg.env)
+    config = {k: OmegaConf.to_container(cfg[k], resolve=True) for k in ("algo", "env", "state")}
+    config["predict"] = predict_config(cfg.predict) if cfg.use_predictor else None
+    fill = None
+    if config["predict"] is not None:  # Sec 3.3: GP fill, refitted between episodes on the data so far
+        p = config["predict"]
+        fill = make_fill(make_predictor(p, int(cfg.seed)), AccelerationDataset(p["w"], p["m"], p["max_episodes"]), p)
+    device = resolve_device("device", cfg.device)
+    env = make_env(env_config, config["state"], n, int(cfg.seed), fill, device=device)
+    policy = make_ppo_policy(algo, env).to(device)
+    start = copy.deepcopy(deterministic_actor(policy))  # the start, for the final before/after comparison
+    actor, value = stochastic_actor(policy), make_value(algo, env).to(device)
+    loss = ClipPPOLoss(
+        actor, value, clip_epsilon=float(algo.clip_epsilon), entropy_bonus=float(algo.entropy_coeff) > 0,
+        entropy_coeff=float(algo.entropy_coeff), critic_coeff=float(algo.critic_coeff), loss_critic_type="l2",
+        normalize_advantage=True,
+    )  # fmt: skip
+    gae = GAE(gamma=float(algo.gamma), lmbda=float(algo.gae_lambda), value_network=value, average_gae=False)
+    opt = torch.optim.Adam(loss.parameters(), lr=float(algo.lr))
+    steps = int(algo.rollout_steps)
+    buffer = TensorDictReplayBuffer(
+        storage=LazyTensorStorage(n * steps, device=device), sampler=SamplerWithoutReplacement(),
+        batch_size=min(int(algo.minibatch_size), n * steps),
+    )  # fmt: skip
+    collector = Collector(
+        env, actor, frames_per_batch=n * steps, total_frames=-1, auto_register_policy_transforms=False
+    )
+    env.base_env.stagger(torch.Generator().manual_seed(int(cfg.seed)))  # after the collector's first reset
+    rows: list[dict[str, float]] = []
+    evals: list[dict[str, float]] = []
+    ret, track = torch.zeros(n, device=device), torch.zeros(n, device=device)
+    logged = torch.zeros(n, dtype=torch.bool, device=device)  # a world's first episode (staggered) is not logged
+    clock = {"collect_s": 0.0, "update_s": 0.0, "eval_s": 0.0}
+    frames, updates, episodes = 0, 0, int(cfg.episodes)
+    last = {"loss_objective": math.nan, "loss_critic": math.nan, "entropy": math.nan, "std": float(algo.init_std)}
+    (out / "episodes.csv").write_text(",".join(PPO_LOG_FIELDS) + "\n")
+    (out / "eval.csv").write_text(",".join(["episode", "frames", *EVAL_FIELDS]) + "\n")
+    bar = tqdm(total=episodes, desc="train ppo", disable=not cfg.progress)
+    started, batches = time.perf_counter(), iter(collector)
+    while len(rows) < episodes:
+        t0 = time.perf_counter()
+        data = next(batches).reshape(n, -1).select(*KEEP)  # collect
+        frames += data.numel()
+        clock["collect_s"] += time.perf_counter() - t0
+        due = []
+        for w, t in ended(data["next"], ret, track, logged):  # log: one row per finished (whole) episode
+            if len(rows) == episodes:
+                break
+            row = {"episode": len(rows) + 1, "frames": frames, "reward": float(ret[w]),
+                   "collision": float(data["next", "terminated"][w, t, 0]), "tracking_steps": float(track[w]),
+                   "coverage": float(data["next", "coverage"][w, t, 0]), "length": float(env_config.max_steps),
+                   **last, "frames_per_s": frames / max(time.perf_counter() - started, 1e-9)}  # fmt: skip
+            if row["collision"]:
+                row["length"] = float("nan")  # (ended early; the clock's step is not kept in the batch)
+            rows.append(row)
+            bar.update(1)
+            with open(out / "episodes.csv", "a", newline="") as f:
+                csv.writer(f).writerow([row[k] for k in PPO_LOG_FIELDS])
+            due.append(len(rows))
+        t1 = time.perf_counter()
+        last = update(loss, gae, opt, buffer, data, algo)  # advantages, then epochs of minibatch steps
+        updates += last.pop("steps")
+        clock["update_s"] += time.perf_counter() - t1
+        if int(cfg.eval_every) and any(e % int(cfg.eval_every) == 0 for e in due):
+            t3 = time.perf_counter()
+            agent = TrainedAgent(deterministic_actor(policy), config["state"], config["predict"], gp_state(fill))
+            summary, _ = evaluate_policy("trained", env_config, int(cfg.eval_episodes),
+                                         suite_seed=int(cfg.eval_suite_seed), agent=agent)  # fmt: skip
+            evals.append({"episode": len(rows), "frames": frames, **{k: summary[k]["mean"] for k in EVAL_FIELDS}})
+            with open(out / "eval.csv", "a", newline="") as f:
+                csv.writer(f).writerow(evals[-1].values())
+            clock["eval_s"] += time.perf_counter() - t3
+        if any(e % int(cfg.checkpoint_every) == 0 for e in due) or len(rows) == episodes:
+            save(out, policy, config, rows, evals, frames, updates, fill)
+    bar.close()
+    collector.shutdown()
+    wall = time.perf_counter() - started
+    finish(cfg, out, policy, start, config, rows, env_config, fill, clock, wall, frames, updates)
+    return rows
+
+
+def update(loss: ClipPPOLoss, gae: GAE, opt: torch.optim.Optimizer, buffer, data: TensorDictBase, algo) -> dict:
+    """``algo.epochs`` passes of minibatch ``ClipPPOLoss`` steps over one batch ``[worlds, time]``."""
+    data.set(("next", "reward"), data.get(("next", "reward")) * float(algo.reward_scale))
+    with torch.no_grad():
+        gae(data)
+    flat, sums, steps = data.reshape(-1), {"loss_objective": 0.0, "loss_critic": 0.0, "entropy": 0.0}, 0
+    params = list(loss.parameters())
+    for _ in range(int(algo.epochs)):
+        buffer.empty()
+        buffer.extend(flat)
+        for mb in buffer:
+            out = loss(mb)
+            total = out["loss_objective"] + out["loss_critic"] + out.get("loss_entropy", torch.zeros(()))
+            opt.zero_grad(set_to_none=True)
+            total.backward()
+            torch.nn.utils.clip_grad_norm_(params, float(algo.max_grad_norm))
+            opt.step()
+            for k in ("loss_objective", "loss_critic"):
+                sums[k] += float(out[k].detach())
+            sums["entropy"] += float(out["entropy"].detach()) if "entropy" in out.keys() else math.nan
+            steps += 1
+    std = float(loss.actor_network.module[0].module.log_std.detach().exp())
+    return {**{k: v / max(steps, 1) for k, v in sums.items()}, "std": std, "steps": steps}
+
+
+def ended(nxt: TensorDictBase, ret: torch.Tensor, track: torch.Tensor, logged: torch.Tensor):
+    """(world, column) of every whole episode that ends in the batch, in time order, while the per-world reward and
+    tracking sums add up each step; a yielded episode's sums are read before they restart at 0."""
+    for t in range(nxt.shape[1]):
+        ret += nxt["reward"][:, t, 0]
+        track += nxt["target_visible"][:, t, 0].float()
+        done = nxt["done"][:, t, 0]
+        for w in (done & logged).nonzero().squeeze(1).tolist():
+            yield w, t
+        ret[done], track[done] = 0.0, 0.0
+        logged |= done
+
+
+def gp_state(fill) -> dict[str, Any] | None:
+    return fill.predictor.state_dict() if fill is not None else None
+
+
+def save(out: Path, policy, config, rows, evals, frames: int, updates: int, fill) -> None:
+    """checkpoint.pt: the agent a PPO run hands on (policy-only: evaluate, explain and the figures read it)."""
+    state = {
+        "format": CHECKPOINT_FORMAT,
+        "algo": "ppo",
+        "config": config,
+        "rows": rows,
+        "evals": evals,
+        "frames": frames,
+        "updates": updates,
+        "actor": deterministic_actor(policy).state_dict(),
+        "predictor": gp_state(fill),
+        "policy_only": True,
+    }
+    save_checkpoint(out / "checkpoint.pt", state)
+
+
+def finish(cfg, out, policy, start, config, rows, env_config, fill, clock, wall, frames, updates) -> None:
+    """timing.json (collection and update frames/s apart), training.png and the start-vs-trained comparison."""
+    write_json(out / "timing.json", {
+        "wall_s": wall, "collect_s": clock["collect_s"], "update_s": clock["update_s"], "eval_s": clock["eval_s"],
+        "frames": frames, "updates": updates, "collect_frames_per_s": frames / max(clock["collect_s"], 1e-9),
+        "update_frames_per_s": frames / max(clock["update_s"], 1e-9), "frames_per_s": frames / max(wall, 1e-9),
+        "torch_threads": torch.get_num_threads(), "mkl_cbwr": os.environ.get("MKL_CBWR"),
+    })  # fmt: skip
+    plot_training(rows, out / "training.png", "ppo")
+    if int(cfg.final_eval_episodes):
+        agents = [TrainedAgent(a, config["state"], config["predict"], gp_state(fill))
+                  for a in (start, deterministic_actor(policy))]  # fmt: skip
+        result = compare_to_start(*agents, env_config, int(cfg.final_eval_episodes), int(cfg.eval_suite_seed))
+        write_json(out / "before_after.json", result)
