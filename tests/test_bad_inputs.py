@@ -87,7 +87,7 @@ PREDICT_BAD = {
     "relocalise_spacing": 0.0,
 }
 ALGO_BAD = {
-    "name": "ppo",
+    "name": "sac",
     "prior": "",
     "extra_nodes": -1,
     "kan_impl": "fast",
@@ -114,6 +114,17 @@ ALGO_BAD = {
     "demo_episodes": 0,
     "demo_ratio": 2.0,
     "bc_weight": -1.0,
+    "actor": "cnn",
+    "init_std": -0.1,
+    "lr": 2.0,
+    "gae_lambda": 1.5,
+    "clip_epsilon": 0.0,
+    "entropy_coeff": -1.0,
+    "critic_coeff": 0.0,
+    "max_grad_norm": 0.0,
+    "rollout_steps": 0,
+    "epochs": 0,
+    "minibatch_size": 0,
 }
 RUN_BAD = {
     "train": {
@@ -165,7 +176,7 @@ RUN_BAD = {
     "experiments/fig7_alpha": {"profile": "huge", "sweep_dir": 5, "policy": "sac", "suite_seed": -1},
     "experiments/fig8_10_search": {"profile": "huge", "checkpoint": 3, "curve_speeds": [0.5, "fast"], "suite_seed": -1},
     "experiments/fig9_targets": {"profile": "huge", "seed": "x"},
-    "experiments/fig11_12_training": {"profile": "huge", "sweep_dir": 5, "algos": ["ddpg", "ppo"], "smooth": 0},
+    "experiments/fig11_12_training": {"profile": "huge", "sweep_dir": 5, "algos": ["ddpg", "sac"], "smooth": 0},
     "experiments/fig13_14_scenarios": {
         "profile": "huge",
         "checkpoint": 3,

@@ -271,7 +271,7 @@ def test_every_experiment_run_key_has_a_check():
         ("experiments/fig8_10_search", "suite_seed", -1),
         ("experiments/fig8_10_search", "curve_speeds", [0.5, "fast"]),
         ("experiments/fig8_10_search", "checkpoint", 3),
-        ("experiments/fig11_12_training", "algos", ["ddpg", "ppo"]),
+        ("experiments/fig11_12_training", "algos", ["ddpg", "sac"]),
         ("experiments/fig11_12_training", "smooth", 0),
         ("experiments/fig11_12_training", "sweep_dir", 5),
         ("experiments/fig7_alpha", "policy", "sac"),

@@ -79,7 +79,7 @@ def cfg_for(**over):
 @pytest.mark.parametrize(
     "key,value,msg",
     [
-        ("algo.name", "ppo", "algo.name='ppo'"),
+        ("algo.name", "sac", "algo.name='sac'"),
         ("algo.lr_actor", 0.0, "algo.lr_actor=0.0"),
         ("batch_size", 10**6, "batch_size=1000000"),
         ("episodes", 0, "episodes=0"),
