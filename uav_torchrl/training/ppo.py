@@ -15,6 +15,7 @@ import csv
 import math
 import os
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -45,10 +46,34 @@ KEEP = (OBS, "action", "action_log_prob", ("next", OBS), ("next", "reward"), ("n
         ("next", "target_visible"), ("next", "coverage"))  # fmt: skip
 
 
-def train_ppo(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
-    """Train PPO as configured; returns the per-episode rows (``episodes`` of them)."""
-    if cfg.resume:
-        raise ValueError(f"resume={cfg.resume!r}: a PPO run does not resume (algo.name=ppo); start a new run")
+@dataclass
+class PPORun:
+    """Everything a PPO run holds: config, env (with the GP fill), policy and its start, loss, optimiser, logs."""
+
+    cfg: DictConfig
+    out: Path
+    env_config: EnvConfig
+    config: dict[str, Any]  # the algo, env, state and predict sections as trained (the checkpoint's config)
+    fill: Any
+    env: Any
+    policy: Any
+    start: Any  # the deterministic start actor (before/after comparison)
+    loss: ClipPPOLoss
+    gae: GAE
+    opt: torch.optim.Optimizer
+    buffer: Any
+    rows: list[dict[str, float]] = field(default_factory=list)
+    evals: list[dict[str, float]] = field(default_factory=list)
+    clock: dict[str, float] = field(default_factory=lambda: {"collect_s": 0.0, "update_s": 0.0, "eval_s": 0.0})
+    frames: int = 0
+    updates: int = 0
+    started: float = 0.0
+    last: dict[str, float] = field(default_factory=dict)  # the latest update's losses, logged with each episode
+
+
+def build_ppo(cfg: DictConfig, out: Path) -> PPORun:
+    """Env with the GP fill and state transforms, the Gaussian policy, value network, ClipPPOLoss, GAE, Adam and the
+    minibatch sampler."""
     algo, n = cfg.algo, int(cfg.num_envs)
     torch.manual_seed(int(cfg.seed))
     env_config = EnvConfig.from_any(cfg.env)
@@ -61,7 +86,7 @@ def train_ppo(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     device = resolve_device("device", cfg.device)
     env = make_env(env_config, config["state"], n, int(cfg.seed), fill, device=device)
     policy = make_ppo_policy(algo, env).to(device)
-    start = copy.deepcopy(deterministic_actor(policy))  # the start, for the final before/after comparison
+    start = copy.deepcopy(deterministic_actor(policy))
     actor, value = stochastic_actor(policy), make_value(algo, env).to(device)
     loss = ClipPPOLoss(
         actor, value, clip_epsilon=float(algo.clip_epsilon), entropy_bonus=float(algo.entropy_coeff) > 0,
@@ -70,66 +95,90 @@ def train_ppo(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
     )  # fmt: skip
     gae = GAE(gamma=float(algo.gamma), lmbda=float(algo.gae_lambda), value_network=value, average_gae=False)
     opt = torch.optim.Adam(loss.parameters(), lr=float(algo.lr))
-    steps = int(algo.rollout_steps)
+    frames = n * int(algo.rollout_steps)
     buffer = TensorDictReplayBuffer(
-        storage=LazyTensorStorage(n * steps, device=device), sampler=SamplerWithoutReplacement(),
-        batch_size=min(int(algo.minibatch_size), n * steps),
+        storage=LazyTensorStorage(frames, device=device), sampler=SamplerWithoutReplacement(),
+        batch_size=min(int(algo.minibatch_size), frames),
     )  # fmt: skip
-    collector = Collector(
-        env, actor, frames_per_batch=n * steps, total_frames=-1, auto_register_policy_transforms=False
-    )
-    env.base_env.stagger(torch.Generator().manual_seed(int(cfg.seed)))  # after the collector's first reset
-    rows: list[dict[str, float]] = []
-    evals: list[dict[str, float]] = []
-    ret, track = torch.zeros(n, device=device), torch.zeros(n, device=device)
-    logged = torch.zeros(n, dtype=torch.bool, device=device)  # a world's first episode (staggered) is not logged
-    clock = {"collect_s": 0.0, "update_s": 0.0, "eval_s": 0.0}
-    frames, updates, episodes = 0, 0, int(cfg.episodes)
     last = {"loss_objective": math.nan, "loss_critic": math.nan, "entropy": math.nan, "std": float(algo.init_std)}
+    return PPORun(cfg, out, env_config, config, fill, env, policy, start, loss, gae, opt, buffer, last=last)
+
+
+def train_ppo(cfg: DictConfig, out: Path) -> list[dict[str, float]]:
+    """Train PPO as configured; returns the per-episode rows (``episodes`` of them)."""
+    if cfg.resume:
+        raise ValueError(f"resume={cfg.resume!r}: a PPO run does not resume (algo.name=ppo); start a new run")
+    run, n, episodes = build_ppo(cfg, out), int(cfg.num_envs), int(cfg.episodes)
+    actor = run.loss.actor_network
+    collector = Collector(
+        run.env, actor, frames_per_batch=n * int(cfg.algo.rollout_steps), total_frames=-1,
+        auto_register_policy_transforms=False,
+    )  # fmt: skip
+    run.env.base_env.stagger(torch.Generator().manual_seed(int(cfg.seed)))  # after the collector's first reset
+    sums = torch.zeros(2, n, device=run.env.device)  # per world: the episode's reward and tracking steps so far
+    logged = torch.zeros(n, dtype=torch.bool, device=run.env.device)  # a world's first (staggered) episode: skipped
     (out / "episodes.csv").write_text(",".join(PPO_LOG_FIELDS) + "\n")
     (out / "eval.csv").write_text(",".join(["episode", "frames", *EVAL_FIELDS]) + "\n")
     bar = tqdm(total=episodes, desc="train ppo", disable=not cfg.progress)
-    started, batches = time.perf_counter(), iter(collector)
-    while len(rows) < episodes:
+    run.started, batches = time.perf_counter(), iter(collector)
+    while len(run.rows) < episodes:
         t0 = time.perf_counter()
         data = next(batches).reshape(n, -1).select(*KEEP)  # collect
-        frames += data.numel()
-        clock["collect_s"] += time.perf_counter() - t0
-        due = []
-        for w, t in ended(data["next"], ret, track, logged):  # log: one row per finished (whole) episode
-            if len(rows) == episodes:
-                break
-            row = {"episode": len(rows) + 1, "frames": frames, "reward": float(ret[w]),
-                   "collision": float(data["next", "terminated"][w, t, 0]), "tracking_steps": float(track[w]),
-                   "coverage": float(data["next", "coverage"][w, t, 0]), "length": float(env_config.max_steps),
-                   **last, "frames_per_s": frames / max(time.perf_counter() - started, 1e-9)}  # fmt: skip
-            if row["collision"]:
-                row["length"] = float("nan")  # (ended early; the clock's step is not kept in the batch)
-            rows.append(row)
-            bar.update(1)
-            with open(out / "episodes.csv", "a", newline="") as f:
-                csv.writer(f).writerow([row[k] for k in PPO_LOG_FIELDS])
-            due.append(len(rows))
+        run.frames += data.numel()
+        run.clock["collect_s"] += time.perf_counter() - t0
+        due = log_batch(run, data["next"], sums, logged)  # log: one row per finished (whole) episode
+        bar.update(len(due))
         t1 = time.perf_counter()
-        last = update(loss, gae, opt, buffer, data, algo)  # advantages, then epochs of minibatch steps
-        updates += last.pop("steps")
-        clock["update_s"] += time.perf_counter() - t1
+        run.last = update(run.loss, run.gae, run.opt, run.buffer, data, cfg.algo)  # advantages, minibatch epochs
+        run.updates += run.last.pop("steps")
+        run.clock["update_s"] += time.perf_counter() - t1
         if int(cfg.eval_every) and any(e % int(cfg.eval_every) == 0 for e in due):
-            t3 = time.perf_counter()
-            agent = TrainedAgent(deterministic_actor(policy), config["state"], config["predict"], gp_state(fill))
-            summary, _ = evaluate_policy("trained", env_config, int(cfg.eval_episodes),
-                                         suite_seed=int(cfg.eval_suite_seed), agent=agent)  # fmt: skip
-            evals.append({"episode": len(rows), "frames": frames, **{k: summary[k]["mean"] for k in EVAL_FIELDS}})
-            with open(out / "eval.csv", "a", newline="") as f:
-                csv.writer(f).writerow(evals[-1].values())
-            clock["eval_s"] += time.perf_counter() - t3
-        if any(e % int(cfg.checkpoint_every) == 0 for e in due) or len(rows) == episodes:
-            save(out, policy, config, rows, evals, frames, updates, fill)
+            evaluate_now(run)
+        if any(e % int(cfg.checkpoint_every) == 0 for e in due) or len(run.rows) == episodes:
+            save(run)
     bar.close()
     collector.shutdown()
-    wall = time.perf_counter() - started
-    finish(cfg, out, policy, start, config, rows, env_config, fill, clock, wall, frames, updates)
-    return rows
+    finish(run, time.perf_counter() - run.started)
+    return run.rows
+
+
+def log_batch(run: PPORun, nxt: TensorDictBase, sums: torch.Tensor, logged: torch.Tensor) -> list[int]:
+    """One episodes.csv row per whole episode that ends in the batch (in time order, up to ``episodes``), while the
+    per-world reward and tracking sums add up each step; returns the logged episodes' numbers."""
+    due = []
+    with open(run.out / "episodes.csv", "a", newline="") as f:
+        for t in range(nxt.shape[1]):
+            sums[0] += nxt["reward"][:, t, 0]
+            sums[1] += nxt["target_visible"][:, t, 0].float()
+            done = nxt["done"][:, t, 0]
+            for w in (done & logged).nonzero().squeeze(1).tolist():
+                if len(run.rows) == int(run.cfg.episodes):
+                    break
+                collided = float(nxt["terminated"][w, t, 0])
+                row = {"episode": len(run.rows) + 1, "frames": run.frames, "reward": float(sums[0, w]),
+                       "collision": collided, "tracking_steps": float(sums[1, w]),
+                       "coverage": float(nxt["coverage"][w, t, 0]),
+                       "length": math.nan if collided else float(run.env_config.max_steps), **run.last,
+                       "frames_per_s": run.frames / max(time.perf_counter() - run.started, 1e-9)}  # fmt: skip
+                run.rows.append(row)
+                csv.writer(f).writerow([row[k] for k in PPO_LOG_FIELDS])
+                due.append(len(run.rows))
+            sums[:, done] = 0.0
+            logged |= done
+    return due
+
+
+def evaluate_now(run: PPORun) -> None:
+    """The deterministic policy on the fixed suite (``eval_episodes`` worlds): a row of eval.csv."""
+    t0, cfg = time.perf_counter(), run.cfg
+    agent = agent_of(run, deterministic_actor(run.policy))
+    summary, _ = evaluate_policy(
+        "trained", run.env_config, int(cfg.eval_episodes), suite_seed=int(cfg.eval_suite_seed), agent=agent
+    )
+    run.evals.append({"episode": len(run.rows), "frames": run.frames, **{k: summary[k]["mean"] for k in EVAL_FIELDS}})
+    with open(run.out / "eval.csv", "a", newline="") as f:
+        csv.writer(f).writerow(run.evals[-1].values())
+    run.clock["eval_s"] += time.perf_counter() - t0
 
 
 def update(loss: ClipPPOLoss, gae: GAE, opt: torch.optim.Optimizer, buffer, data: TensorDictBase, algo) -> dict:
@@ -157,51 +206,43 @@ def update(loss: ClipPPOLoss, gae: GAE, opt: torch.optim.Optimizer, buffer, data
     return {**{k: v / max(steps, 1) for k, v in sums.items()}, "std": std, "steps": steps}
 
 
-def ended(nxt: TensorDictBase, ret: torch.Tensor, track: torch.Tensor, logged: torch.Tensor):
-    """(world, column) of every whole episode that ends in the batch, in time order, while the per-world reward and
-    tracking sums add up each step; a yielded episode's sums are read before they restart at 0."""
-    for t in range(nxt.shape[1]):
-        ret += nxt["reward"][:, t, 0]
-        track += nxt["target_visible"][:, t, 0].float()
-        done = nxt["done"][:, t, 0]
-        for w in (done & logged).nonzero().squeeze(1).tolist():
-            yield w, t
-        ret[done], track[done] = 0.0, 0.0
-        logged |= done
-
-
 def gp_state(fill) -> dict[str, Any] | None:
     return fill.predictor.state_dict() if fill is not None else None
 
 
-def save(out: Path, policy, config, rows, evals, frames: int, updates: int, fill) -> None:
+def agent_of(run: PPORun, actor) -> TrainedAgent:
+    """``actor`` behind the run's state extraction and its GP (as fitted now)."""
+    return TrainedAgent(actor, run.config["state"], run.config["predict"], gp_state(run.fill))
+
+
+def save(run: PPORun) -> None:
     """checkpoint.pt: the agent a PPO run hands on (policy-only: evaluate, explain and the figures read it)."""
     state = {
         "format": CHECKPOINT_FORMAT,
         "algo": "ppo",
-        "config": config,
-        "rows": rows,
-        "evals": evals,
-        "frames": frames,
-        "updates": updates,
-        "actor": deterministic_actor(policy).state_dict(),
-        "predictor": gp_state(fill),
+        "config": run.config,
+        "rows": run.rows,
+        "evals": run.evals,
+        "frames": run.frames,
+        "updates": run.updates,
+        "actor": deterministic_actor(run.policy).state_dict(),
+        "predictor": gp_state(run.fill),
         "policy_only": True,
     }
-    save_checkpoint(out / "checkpoint.pt", state)
+    save_checkpoint(run.out / "checkpoint.pt", state)
 
 
-def finish(cfg, out, policy, start, config, rows, env_config, fill, clock, wall, frames, updates) -> None:
+def finish(run: PPORun, wall: float) -> None:
     """timing.json (collection and update frames/s apart), training.png and the start-vs-trained comparison."""
-    write_json(out / "timing.json", {
+    clock, frames, cfg = run.clock, run.frames, run.cfg
+    write_json(run.out / "timing.json", {
         "wall_s": wall, "collect_s": clock["collect_s"], "update_s": clock["update_s"], "eval_s": clock["eval_s"],
-        "frames": frames, "updates": updates, "collect_frames_per_s": frames / max(clock["collect_s"], 1e-9),
+        "frames": frames, "updates": run.updates, "collect_frames_per_s": frames / max(clock["collect_s"], 1e-9),
         "update_frames_per_s": frames / max(clock["update_s"], 1e-9), "frames_per_s": frames / max(wall, 1e-9),
         "torch_threads": torch.get_num_threads(), "mkl_cbwr": os.environ.get("MKL_CBWR"),
     })  # fmt: skip
-    plot_training(rows, out / "training.png", "ppo")
+    plot_training(run.rows, run.out / "training.png", "ppo")
     if int(cfg.final_eval_episodes):
-        agents = [TrainedAgent(a, config["state"], config["predict"], gp_state(fill))
-                  for a in (start, deterministic_actor(policy))]  # fmt: skip
-        result = compare_to_start(*agents, env_config, int(cfg.final_eval_episodes), int(cfg.eval_suite_seed))
-        write_json(out / "before_after.json", result)
+        agents = [agent_of(run, a) for a in (run.start, deterministic_actor(run.policy))]
+        result = compare_to_start(*agents, run.env_config, int(cfg.final_eval_episodes), int(cfg.eval_suite_seed))
+        write_json(run.out / "before_after.json", result)
