@@ -209,8 +209,9 @@ def paired_comparison(
 def start_agent_from_checkpoint(
     path: str, env_config: EnvConfig, trained: TrainedAgent | None = None, algo: Mapping[str, Any] | None = None
 ) -> TrainedAgent:
-    """The agent a KbDDPG checkpoint started from: the prior compiled into a fresh KAN actor (its extra nodes
-    start at zero output, so it is the prior exactly) behind the checkpoint's GP, for a paired comparison.
+    """The agent a KbDDPG or PPO checkpoint started from, behind the checkpoint's GP, for a paired comparison:
+    KbDDPG's prior compiled into a fresh KAN actor (its extra nodes start at zero output, so it is the prior
+    exactly); PPO's policy as built from its ``algo.seed`` (the KAN prior, or the MLP's initial weights).
     ``trained`` / ``algo``: the checkpoint's agent and algo config when the caller has already read them
     (each saves a load of the whole checkpoint, replay buffer included)."""
     from uav_torchrl.algos.checkpoint import load_checkpoint
@@ -224,9 +225,9 @@ def start_agent_from_checkpoint(
             if trained.algo is not None
             else load_checkpoint(path, None, key="checkpoint")["config"]["algo"]
         )
-    if algo["name"] != "kbddpg":
+    if algo["name"] not in ("kbddpg", "ppo"):
         raise ValueError(
-            f"compare_start=true: needs a kbddpg checkpoint (its start is the prior), got {algo['name']!r}"
+            f"compare_start=true: needs a kbddpg or ppo checkpoint (a start to rebuild), got {algo['name']!r}"
         )
     shell = make_env(trained.env_config(env_config), trained.state_config, num_envs=1, seed=0)
     return dataclasses.replace(trained, actor=make_actor(algo, shell))
