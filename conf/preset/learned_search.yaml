@@ -13,7 +13,7 @@ algo:
   init_std: 0.2
   minibatch_size: 512
 num_envs: 256
-episodes: 20480           # 80 episodes per world: 10.2 M frames
+episodes: 5120            # 20 episodes per world: 2.7 M frames (2 x 500 steps x 256 worlds of staggered starts on top)
 eval_every: 2560          # every 10 episodes per world: the fixed suite (eval.csv)
 eval_episodes: 32
 checkpoint_every: 2560
