@@ -35,9 +35,11 @@ def test_a_kept_run_is_whole_and_named_by_its_config(run):
     assert len(metrics["reward"]) == int(cfg.episodes)  # a finished run, not a piece of one
     with open(run / "eval.csv") as f:
         evals = list(csv.DictReader(f))
-    every = int(cfg.eval_every)
-    if every:
-        assert [int(r["episode"]) for r in evals] == list(range(every, int(cfg.episodes) + 1, every))
+    every, worlds = int(cfg.eval_every), int(cfg.num_envs)
+    if every:  # one evaluation per eval_every episodes: at it (one world), or after the batch it ended in (PPO)
+        at = [int(r["episode"]) for r in evals]
+        due = list(range(every, int(cfg.episodes) + 1, every))
+        assert len(at) == len(due) and all(d <= a < d + worlds for a, d in zip(at, due, strict=True)), at
 
 
 @pytest.mark.parametrize(
