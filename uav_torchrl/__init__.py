@@ -1,6 +1,6 @@
 """uav-torchrl: UAV target search, tracking and re-localisation (Feng et al., Electronics 2025)."""
 
-from . import config  # noqa: F401  (registers the structured configs in Hydra's ConfigStore)
+from . import config, experiment_config  # noqa: F401  (register the structured configs in Hydra's ConfigStore)
 from .envs import EnvConfig, UAVSearchTrackEnv
 from .envs.gym_env import register_gym_envs
 

@@ -307,9 +307,7 @@ def register() -> None:
     cs = ConfigStore.instance()
     for (group, name), node in GROUP_SCHEMAS.items():
         cs.store(group=group, name=name, node=node)
-    from uav_torchrl.experiment_config import EXPERIMENT_SCHEMAS
-
-    for name, node in {**ENTRY_SCHEMAS, **EXPERIMENT_SCHEMAS}.items():
+    for name, node in ENTRY_SCHEMAS.items():
         cs.store(name=f"{name}_schema", node=node)
 
 

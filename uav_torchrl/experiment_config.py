@@ -1,12 +1,13 @@
 """Structured configs of the experiments (figures, diagnostics, report, Table 2): one dataclass each, registered
-in Hydra's ConfigStore as ``<name>_schema`` by :func:`uav_torchrl.config.register`; their YAML files set the
-profiles and what differs."""
+in Hydra's ConfigStore as ``<name>_schema`` (:func:`register`, at import); their YAML files set the profiles and what
+differs."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from typing import Any
 
+from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
 from uav_torchrl.config import ALGO_SCHEMAS, RunFolder, _c
@@ -174,3 +175,13 @@ EXPERIMENT_SCHEMAS: dict[str, type] = {
     "report": ReportConfig,
     "prediction": PredictionConfig,
 }
+
+
+def register() -> None:
+    """Store every experiment's schema in Hydra's ConfigStore (idempotent)."""
+    cs = ConfigStore.instance()
+    for name, node in EXPERIMENT_SCHEMAS.items():
+        cs.store(name=f"{name}_schema", node=node)
+
+
+register()
