@@ -307,7 +307,13 @@ def register() -> None:
     cs = ConfigStore.instance()
     for (group, name), node in GROUP_SCHEMAS.items():
         cs.store(group=group, name=name, node=node)
-    for name, node in ENTRY_SCHEMAS.items():
+    store_schemas(ENTRY_SCHEMAS)
+
+
+def store_schemas(schemas: Mapping[str, type]) -> None:
+    """Store each schema in Hydra's ConfigStore as ``<name>_schema`` (a primary config's first default)."""
+    cs = ConfigStore.instance()
+    for name, node in schemas.items():
         cs.store(name=f"{name}_schema", node=node)
 
 

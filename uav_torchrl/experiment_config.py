@@ -1,5 +1,5 @@
 """Structured configs of the experiments (figures, diagnostics, report, Table 2): one dataclass each, registered
-in Hydra's ConfigStore as ``<name>_schema`` (:func:`register`, at import); their YAML files set the profiles and what
+in Hydra's ConfigStore as ``<name>_schema`` at import; their YAML files set the profiles and what
 differs."""
 
 from __future__ import annotations
@@ -7,10 +7,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
-from uav_torchrl.config import ALGO_SCHEMAS, RunFolder, _c
+from uav_torchrl.config import ALGO_SCHEMAS, RunFolder, _c, store_schemas
 from uav_torchrl.validation import (
     boolean,
     choice,
@@ -177,11 +176,4 @@ EXPERIMENT_SCHEMAS: dict[str, type] = {
 }
 
 
-def register() -> None:
-    """Store every experiment's schema in Hydra's ConfigStore (idempotent)."""
-    cs = ConfigStore.instance()
-    for name, node in EXPERIMENT_SCHEMAS.items():
-        cs.store(name=f"{name}_schema", node=node)
-
-
-register()
+store_schemas(EXPERIMENT_SCHEMAS)  # in Hydra's ConfigStore, at import

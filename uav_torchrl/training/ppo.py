@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 import torch
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 from tensordict import TensorDictBase
 from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, SamplerWithoutReplacement, TensorDictReplayBuffer
@@ -29,14 +29,12 @@ from torchrl.objectives.value import GAE
 from tqdm import tqdm
 
 from uav_torchrl.algos.checkpoint import CHECKPOINT_FORMAT, TrainedAgent, save_checkpoint
-from uav_torchrl.algos.factory import make_env
 from uav_torchrl.algos.ppo import OBS, deterministic_actor, make_ppo_policy, make_value, stochastic_actor
 from uav_torchrl.envs import EnvConfig
 from uav_torchrl.evaluate import compare_to_start, evaluate_policy
 from uav_torchrl.files import write_json
-from uav_torchrl.predict import AccelerationDataset, make_fill, make_predictor, predict_config
 from uav_torchrl.training.logs import EVAL_FIELDS, plot_training
-from uav_torchrl.validation import resolve_device
+from uav_torchrl.training.run import training_env
 
 #: one row of episodes.csv per finished episode
 PPO_LOG_FIELDS = ("episode", "frames", "reward", "collision", "tracking_steps", "coverage", "length", "loss_objective",
@@ -75,16 +73,7 @@ def build_ppo(cfg: DictConfig, out: Path) -> PPORun:
     """Env with the GP fill and state transforms, the Gaussian policy, value network, ClipPPOLoss, GAE, Adam and the
     minibatch sampler."""
     algo, n = cfg.algo, int(cfg.num_envs)
-    torch.manual_seed(int(cfg.seed))
-    env_config = EnvConfig.from_any(cfg.env)
-    config = {k: OmegaConf.to_container(cfg[k], resolve=True) for k in ("algo", "env", "state")}
-    config["predict"] = predict_config(cfg.predict) if cfg.use_predictor else None
-    fill = None
-    if config["predict"] is not None:  # Sec 3.3: GP fill, refitted between episodes on the data so far
-        p = config["predict"]
-        fill = make_fill(make_predictor(p, int(cfg.seed)), AccelerationDataset(p["w"], p["m"], p["max_episodes"]), p)
-    device = resolve_device("device", cfg.device)
-    env = make_env(env_config, config["state"], n, int(cfg.seed), fill, device=device)
+    env_config, config, fill, device, env = training_env(cfg)
     policy = make_ppo_policy(algo, env).to(device)
     start = copy.deepcopy(deterministic_actor(policy))
     actor, value = stochastic_actor(policy), make_value(algo, env).to(device)

@@ -90,9 +90,9 @@ class Run:
         return self.wall_before + time.perf_counter() - self.started
 
 
-def build_run(cfg: DictConfig, out: Path) -> Run:
-    """Env (with the GP fill and state transforms), actor, critic, loss, optimisers and replay buffers."""
-    algo = cfg.algo
+def training_env(cfg: DictConfig) -> tuple[EnvConfig, dict[str, Any], Any, torch.device, Any]:
+    """(env config, the config sections as trained, the GP fill or None, device, the env with the fill and state
+    transforms) of a training config; the global seed is set first."""
     torch.manual_seed(int(cfg.seed))
     env_config = EnvConfig.from_any(cfg.env)
     config = {k: OmegaConf.to_container(cfg[k], resolve=True) for k in ("algo", "env", "state")}
@@ -103,6 +103,13 @@ def build_run(cfg: DictConfig, out: Path) -> Run:
         fill = make_fill(make_predictor(p, int(cfg.seed)), AccelerationDataset(p["w"], p["m"], p["max_episodes"]), p)
     device = resolve_device("device", cfg.device)
     env = make_env(env_config, config["state"], int(cfg.num_envs), int(cfg.seed), fill, device=device)
+    return env_config, config, fill, device, env
+
+
+def build_run(cfg: DictConfig, out: Path) -> Run:
+    """Env (with the GP fill and state transforms), actor, critic, loss, optimisers and replay buffers."""
+    algo = cfg.algo
+    env_config, config, fill, device, env = training_env(cfg)
     actor, critic = make_actor(algo, env).to(device), make_critic(algo, env).to(device)
     start_actor = copy.deepcopy(actor)
     loss, updater = make_algo_loss(actor, critic, algo)
