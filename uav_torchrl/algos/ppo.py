@@ -20,9 +20,8 @@ from torchrl.envs import TransformedEnv
 from torchrl.modules import MLP, ProbabilisticActor, ValueOperator
 from torchrl.modules.distributions import IndependentNormal
 
+from uav_torchrl.algos.factory import OBS
 from uav_torchrl.models import LeanKAN, build_prior_kan
-
-OBS = "policy_observation"
 
 
 class GaussianPolicy(nn.Module):
